@@ -1,0 +1,1 @@
+# Hardware gateways, replay and bridges live here (see the recording and gateway issue).

@@ -1,0 +1,5 @@
+add_subdirectory(runtime)
+add_subdirectory(emg_inference)
+add_subdirectory(controller)
+add_subdirectory(safety_supervisor)
+add_subdirectory(exoctl)

@@ -1,0 +1,5 @@
+add_subdirectory(sim)
+add_subdirectory(emg)
+add_subdirectory(control)
+add_subdirectory(safety)
+add_subdirectory(runtime)
