@@ -1,4 +1,5 @@
 add_subdirectory(runtime)
+add_subdirectory(device)
 add_subdirectory(emg_inference)
 add_subdirectory(controller)
 add_subdirectory(safety_supervisor)

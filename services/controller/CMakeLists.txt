@@ -1,0 +1,4 @@
+add_subdirectory(lib)
+
+add_executable(controller main.cpp)
+target_link_libraries(controller PRIVATE exo_control exo_runtime exo_warnings)

@@ -1,0 +1,156 @@
+// controller: human estimate + joint state -> actuator command, data-driven: it computes when the
+// estimate of a sensor sample arrives (one pass down the chain per cycle). A thin process around
+// exo::control::Controller. Mode changes arrive as operator commands and are refused with a
+// reason where unsafe.
+#include <iostream>
+
+#include "exo/control/controller.hpp"
+#include "exo/runtime/clock.hpp"
+#include "exo/runtime/latest.hpp"
+#include "exo/runtime/log.hpp"
+#include "exo/runtime/service.hpp"
+
+namespace {
+
+struct TimedJoint {
+  exo_JointState joint;
+  int64_t arrival_ns;
+};
+
+// Guards the controller state between the two callbacks that may trigger a cycle (Fast DDS
+// delivers each topic on its own thread). Only 1 kHz work ever takes it.
+class SpinLock {
+ public:
+  void lock() noexcept {
+    while (flag_.test_and_set(std::memory_order_acquire)) {
+    }
+  }
+  void unlock() noexcept { flag_.clear(std::memory_order_release); }
+
+ private:
+  std::atomic_flag flag_ = ATOMIC_FLAG_INIT;
+};
+
+std::optional<exo::control::Mode> parse_mode(std::string_view s) {
+  if (s == "off") return exo::control::Mode::Off;
+  if (s == "transparent") return exo::control::Mode::Transparent;
+  if (s == "admittance") return exo::control::Mode::Admittance;
+  return std::nullopt;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"controller: admittance / transparent / off"};
+  exo::rt::CommonOptions common;
+  exo::rt::add_common_options(app, common);
+  bool check_only = false;
+  app.add_flag("--check-config", check_only, "validate the configuration and exit");
+  CLI11_PARSE(app, argc, argv);
+  if (common.name.empty()) common.name = "controller";
+  exo::rt::init_logging(common.name);
+
+  std::vector<std::string> errors;
+  const auto kv = exo::rt::parse_params(common.params, {}, errors);
+  auto params = exo::control::params_from_config(kv, errors);
+  if (params) for (const auto& e : params->validate()) errors.push_back(e);
+  if (!errors.empty() || !params) {
+    for (const auto& e : errors) std::cerr << common.name << ": " << e << "\n";
+    return 2;
+  }
+  if (check_only) return 0;
+  try {
+    exo::rt::Service::install_signal_handlers();
+    exo::rt::Service svc("controller", common);
+    const exo::control::Controller controller(*params);
+    exo::control::ControllerState state = controller.initial_state();
+    std::atomic<uint8_t> mode{static_cast<uint8_t>(params->default_mode)};
+    std::atomic<uint8_t> safety_level{exo_kLevelOk};
+    SpinLock cycle_lock;
+    exo::rt::Latest<TimedJoint> latest_joint;
+    std::atomic<int64_t> last_estimate_ns{0};
+    std::atomic<uint64_t> last_commanded_seq{0};
+    constexpr int64_t kEstimateStaleNs = 5'000'000;
+
+    auto command_writer = svc.writer<exo_ActuatorCommand>(exo::rt::topics::kActuatorCommand);
+    auto reply_writer = svc.writer<exo_CommandReply>(exo::rt::topics::kOperatorReply, false);
+
+    // One control cycle; `estimate` is null when the estimate stream is stale.
+    auto cycle = [&](const exo_HumanEstimate* estimate, uint64_t seq, int64_t stamp, int64_t t0) {
+      TimedJoint tj{};
+      if (!latest_joint.load(tj)) return;
+      exo::control::ControllerInput in;
+      // At controlled stop or e-stop the controller holds no torque: the supervisor decides.
+      const uint8_t level = safety_level.load(std::memory_order_relaxed);
+      in.mode = level >= exo_kLevelControlledStop ? exo::control::Mode::Off
+                                                   : static_cast<exo::control::Mode>(mode.load());
+      in.human_torque_nm = estimate ? estimate->torque_nm : 0.0;
+      in.estimate_valid = estimate != nullptr && (estimate->validity & 0xffu) == 0;
+      in.knee_angle_rad = tj.joint.knee_angle_rad;
+      in.knee_velocity_rad_s = tj.joint.knee_velocity_rad_s;
+      std::lock_guard lk(cycle_lock);
+      if (seq <= last_commanded_seq.load(std::memory_order_relaxed)) return;  // answered already
+      const exo::control::ControllerOutput o = controller.step(in, state);
+      exo_ActuatorCommand c{};
+      c.source_seq = seq;
+      c.source_stamp_ns = stamp;
+      c.motor_mode = o.motor_on ? exo_kMotorTorque : exo_kMotorOff;
+      c.controller_mode = static_cast<uint8_t>(o.mode);
+      c.torque_ref_nm = o.torque_ref_nm;
+      c.reference_angle_rad = o.reference_angle_rad;
+      c.reference_velocity_rad_s = o.reference_velocity_rad_s;
+      c.status = o.flags;
+      command_writer.write(c);
+      last_commanded_seq.store(seq, std::memory_order_relaxed);
+      svc.stats().compute.record_ns(exo::rt::mono_ns() - t0);
+      svc.stats().cycles.fetch_add(1, std::memory_order_relaxed);
+    };
+
+    auto joint_reader = svc.reader<exo_JointState>(
+        exo::rt::topics::kJointState, [&](const exo_JointState& j, const exo::rt::SampleMeta& m) {
+          latest_joint.store({j, m.received_mono_ns});
+          // Without estimates the controller still answers every sample (in a safe mode), so
+          // the device's watchdog sees a live controller and the supervisor sees why.
+          if (m.received_mono_ns - last_estimate_ns.load(std::memory_order_relaxed) > kEstimateStaleNs)
+            cycle(nullptr, j.source_seq, j.source_stamp_ns, m.received_mono_ns);
+        });
+    auto estimate_reader = svc.reader<exo_HumanEstimate>(
+        exo::rt::topics::kHumanEstimate, [&](const exo_HumanEstimate& e, const exo::rt::SampleMeta& m) {
+          last_estimate_ns.store(m.received_mono_ns, std::memory_order_relaxed);
+          cycle(&e, e.source_seq, e.source_stamp_ns, m.received_mono_ns);
+        });
+    auto safety_reader = svc.reader<exo_SafetyState>(
+        exo::rt::topics::kSafetyState,
+        [&](const exo_SafetyState& s, const exo::rt::SampleMeta&) { safety_level.store(s.level); });
+    auto operator_reader = svc.reader<exo_OperatorCommand>(
+        exo::rt::topics::kOperatorCommand,
+        [&](const exo_OperatorCommand& cmd, const exo::rt::SampleMeta&) {
+          if (cmd.kind != exo_kCommandSetMode || svc.name() != cmd.target) return;
+          exo_CommandReply r{};
+          r.request_id = cmd.request_id;
+          exo::rt::set_string(r.responder, svc.name());
+          const auto m = parse_mode(cmd.name);
+          if (!m) {
+            exo::rt::set_string(r.reason, std::string("unknown mode '") + cmd.name + "' (off, transparent, admittance)");
+          } else if (*m != exo::control::Mode::Off && safety_level.load() >= exo_kLevelControlledStop) {
+            exo::rt::set_string(r.reason, "refused: the supervisor is in controlled stop or e-stop; reset first");
+          } else {
+            mode.store(static_cast<uint8_t>(*m));
+            r.accepted = true;
+            exo::rt::set_string(r.reason, std::string("mode ") + cmd.name);
+          }
+          reply_writer.write(r);
+          exo::rt::log_info("{}: mode change to '{}' by {}: {}", svc.name(), cmd.name, cmd.operator_name, r.reason);
+        },
+        {}, false);
+    if (!svc.wait_until_ready()) return 3;
+    exo::rt::log_info("{}: active, mode {}", svc.name(),
+                      exo::control::to_string(static_cast<exo::control::Mode>(mode.load())));
+    while (!exo::rt::Service::stop_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    svc.write_stats({{"mode", exo::control::to_string(static_cast<exo::control::Mode>(mode.load()))}});
+    return 0;
+  } catch (const std::exception& ex) {
+    exo::rt::log_error("{}", ex.what());
+    return 1;
+  }
+}

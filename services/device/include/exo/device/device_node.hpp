@@ -1,0 +1,41 @@
+// The DDS side of an exoskeleton device, the same for the simulator and a hardware gateway
+// (after ros2_control's hardware_interface: the services above cannot tell which one runs).
+// It is the clock of the loop: one sensor sample set per millisecond (or per command in
+// lock-step), the commands applied through the actuator-side watchdog, and the run's loop
+// statistics for the report.
+#pragma once
+
+#include <cstdint>
+
+#include "exo.h"
+#include "exo/device/watchdog.hpp"
+#include "exo/runtime/service.hpp"
+
+namespace exo::device {
+
+struct Command {
+  bool motor_on = false;
+  double torque_ref_nm = 0.0;
+};
+
+class Device {
+ public:
+  virtual ~Device() = default;
+  // Applies `command` for one cycle and fills the sensor samples of the cycle's end. The node
+  // sets the sequence numbers and time stamps.
+  virtual void cycle(const Command& command, exo_JointState& joint, exo_EmgFrame& emg) noexcept = 0;
+};
+
+struct DeviceNodeOptions {
+  bool lockstep = false;
+  int64_t lockstep_timeout_ns = 100'000'000;
+  int64_t period_ns = 1'000'000;
+  double duration_s = 0.0;  // 0 = until stopped
+  WatchdogParams watchdog;
+};
+
+// Runs the loop until a stop is requested (or the duration elapsed); returns the statistics
+// for the run report.
+nlohmann::json run_device_node(rt::Service& service, Device& device, const DeviceNodeOptions& options);
+
+}  // namespace exo::device

@@ -1,0 +1,195 @@
+#include "exo/device/device_node.hpp"
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <mutex>
+
+#include "exo/runtime/clock.hpp"
+#include "exo/runtime/latest.hpp"
+#include "exo/runtime/log.hpp"
+
+namespace exo::device {
+namespace {
+
+struct TimedCommand {
+  exo_ActuatorCommand command;
+  int64_t arrival_ns;
+};
+struct TimedSafety {
+  uint8_t level;
+  int64_t arrival_ns;
+};
+
+// Watchdog trips recorded in the loop without allocating; turned into JSON at the end.
+struct TripLog {
+  struct Entry {
+    double time_s;
+    uint32_t trips;
+    double ms_since_last_command;
+    uint64_t cycle;
+  };
+  std::array<Entry, 256> entries{};
+  size_t count = 0;
+  uint64_t dropped = 0;
+  void add(const Entry& e) noexcept {
+    if (count < entries.size()) entries[count++] = e;
+    else ++dropped;
+  }
+};
+
+}  // namespace
+
+nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNodeOptions& opt) {
+  rt::Latest<TimedCommand> latest_command;
+  rt::Latest<TimedSafety> latest_safety;
+  rt::LatencyHistogram e2e;  // sensor sample -> command arrival at the device
+  std::atomic<uint64_t> published_seq{0};
+  std::atomic<uint64_t> commands_received{0}, commands_early{0};
+  std::mutex step_mu;  // lock-step hand-over between the command listener and the loop only
+  std::condition_variable step_cv;
+
+  auto joint_writer = svc.writer<exo_JointState>(rt::topics::kJointState);
+  auto emg_writer = svc.writer<exo_EmgFrame>(rt::topics::kEmgRaw);
+  auto command_reader = svc.reader<exo_ActuatorCommand>(
+      rt::topics::kActuatorCommand, [&](const exo_ActuatorCommand& c, const rt::SampleMeta& m) {
+        latest_command.store({c, m.received_mono_ns});
+        commands_received.fetch_add(1, std::memory_order_relaxed);
+        // In time = it answers the newest sample, i.e. arrived before the next one was made.
+        if (c.source_seq == published_seq.load(std::memory_order_acquire)) {
+          e2e.record_ns(m.received_mono_ns - c.source_stamp_ns);
+          commands_early.fetch_add(1, std::memory_order_relaxed);
+        }
+        if (opt.lockstep) {
+          { std::lock_guard lk(step_mu); }
+          step_cv.notify_one();
+        }
+      });
+  auto safety_reader = svc.reader<exo_SafetyState>(
+      rt::topics::kSafetyState, [&](const exo_SafetyState& s, const rt::SampleMeta& m) {
+        latest_safety.store({s.level, m.received_mono_ns});
+      });
+
+  if (!svc.wait_until_ready()) return {{"error", "start-up failed"}};
+  rt::log_info("{}: loop starts ({}), {}", svc.name(), opt.lockstep ? "lock-step" : "real time",
+               svc.apply_realtime());
+
+  TripLog trip_log;
+  exo_JointState joint{};
+  exo_EmgFrame emg{};
+  uint64_t commands_applied = 0;
+  double tracking_sq_sum = 0.0;
+  uint64_t tracking_n = 0;
+  uint32_t last_trips = ~0u;
+  int64_t last_valid_command_ns = 0;
+  uint64_t lockstep_timeouts = 0;
+
+  const int64_t start = rt::mono_ns();
+  int64_t next = start;
+  const int64_t end = opt.duration_s > 0 ? start + static_cast<int64_t>(opt.duration_s * 1e9) : INT64_MAX;
+  for (uint64_t k = 1; !rt::Service::stop_requested(); ++k) {
+    if (opt.lockstep) {
+      if (k > 1) {
+        std::unique_lock lk(step_mu);
+        const bool got = step_cv.wait_for(lk, std::chrono::nanoseconds(opt.lockstep_timeout_ns), [&] {
+          TimedCommand c{};
+          return rt::Service::stop_requested() ||
+                 (latest_command.load(c) && c.command.source_seq >= k - 1);
+        });
+        if (!got) ++lockstep_timeouts;
+      }
+    } else {
+      next += opt.period_ns;
+      rt::sleep_until_mono(next);
+      const int64_t woke = rt::mono_ns();
+      svc.stats().lateness.record_ns(woke - next);
+      if (woke - next > 50 * opt.period_ns) next = woke;  // after a stall, do not burst to catch up
+    }
+    const int64_t now = rt::mono_ns();
+    if (now > end) break;
+
+    TimedCommand tc{};
+    const bool have_command = latest_command.load(tc);
+    TimedSafety ts{};
+    const bool have_safety = latest_safety.load(ts);
+    if (have_command && tc.command.source_seq == k - 1) ++commands_applied;
+
+    WatchdogInput wi;
+    wi.now_ns = now;
+    wi.have_command = have_command;
+    wi.command_arrival_ns = tc.arrival_ns;
+    wi.motor_mode = tc.command.motor_mode;
+    wi.torque_ref_nm = tc.command.torque_ref_nm;
+    wi.have_safety_state = have_safety;
+    wi.safety_arrival_ns = ts.arrival_ns;
+    wi.safety_level = ts.level;
+    wi.started_ns = start;
+    const WatchdogOutput wo = evaluate(opt.watchdog, wi);
+    if (have_command && !(wo.trips & (kTripNoCommand | kTripCommandInvalid)))
+      last_valid_command_ns = tc.arrival_ns;
+    if (wo.trips != last_trips) {
+      trip_log.add({static_cast<double>(now - start) * 1e-9, wo.trips,
+                    last_valid_command_ns ? static_cast<double>(now - last_valid_command_ns) * 1e-6 : -1.0,
+                    k});
+      last_trips = wo.trips;
+    }
+
+    device.cycle(Command{wo.motor_on, wo.torque_ref_nm}, joint, emg);
+    if (wo.motor_on && tc.command.controller_mode == 2 && std::isfinite(joint.knee_angle_rad)) {
+      const double err = tc.command.reference_angle_rad - joint.knee_angle_rad;
+      tracking_sq_sum += err * err;
+      ++tracking_n;
+    }
+    if (!wo.motor_on) joint.flags |= exo_kJointMotorOff;
+    if (wo.trips & (kTripNoCommand | kTripEStop | kTripSupervisorLost | kTripCommandInvalid))
+      joint.flags |= exo_kJointWatchdogTripped;
+    if (wo.trips & kTripCommandInvalid) joint.flags |= exo_kJointCommandRejected;
+    joint.applied_command_seq = have_command ? tc.command.source_seq : 0;
+    joint.applied_command_latency_ns = have_command ? tc.arrival_ns - tc.command.source_stamp_ns : 0;
+
+    const int64_t stamp = rt::mono_ns();
+    joint.source_seq = k;
+    joint.source_stamp_ns = stamp;
+    emg.source_seq = k;
+    emg.source_stamp_ns = stamp;
+    published_seq.store(k, std::memory_order_release);
+    joint_writer.write(joint);
+    emg_writer.write(emg);
+    svc.stats().compute.record_ns(rt::mono_ns() - now);
+    svc.stats().cycles.fetch_add(1, std::memory_order_relaxed);
+  }
+  const double duration_s = static_cast<double>(rt::mono_ns() - start) * 1e-9;
+
+  nlohmann::json trips = nlohmann::json::array();
+  for (size_t i = 0; i < trip_log.count; ++i) {
+    const auto& e = trip_log.entries[i];
+    char buf[128];
+    trips.push_back({{"time_s", e.time_s},
+                     {"cycle", e.cycle},
+                     {"trips", describe_trips(e.trips, buf, sizeof buf)},
+                     {"motor_on", (e.trips & ~kTripControlledStop) == 0},
+                     {"ms_since_last_valid_command", e.ms_since_last_command}});
+  }
+  const uint64_t cycles = svc.stats().cycles.load();
+  return {{"device", {{"duration_s", duration_s},
+                      {"cycles", cycles},
+                      {"mode", opt.lockstep ? "lockstep" : "realtime"},
+                      {"commands_applied", commands_applied},
+                      {"commands_received", commands_received.load()},
+                      {"commands_in_time", commands_early.load()},
+                      {"lockstep_timeouts", lockstep_timeouts},
+                      {"e2e_latency_us", {{"p50", e2e.quantile_us(0.5)},
+                                          {"p99", e2e.quantile_us(0.99)},
+                                          {"max", static_cast<double>(e2e.max_ns()) / 1000.0},
+                                          {"mean", e2e.mean_us()},
+                                          {"count", e2e.count()}}},
+                      {"tracking_rmse_deg", tracking_n ? std::sqrt(tracking_sq_sum / static_cast<double>(tracking_n)) * 180.0 / M_PI : 0.0},
+                      {"tracking_samples", tracking_n},
+                      {"watchdog", {{"command_timeout_ms", static_cast<double>(opt.watchdog.command_timeout_ns) * 1e-6},
+                                    {"supervisor_timeout_ms", static_cast<double>(opt.watchdog.supervisor_timeout_ns) * 1e-6},
+                                    {"transitions", trips},
+                                    {"transitions_dropped", trip_log.dropped}}}}}};
+}
+
+}  // namespace exo::device

@@ -1,0 +1,61 @@
+// What exoctl's commands share: a DDS participant on the domain with the QoS profile, that
+// listens to heartbeats, safety state and events like any observer (so it works from any host).
+#pragma once
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "exo/runtime/dds.hpp"
+#include "exo/runtime/messages.hpp"
+#include "exo/runtime/qos_profile.hpp"
+
+namespace exo::ctl {
+
+struct ClientOptions {
+  uint32_t domain = 0;
+  std::string vendor = "cyclone";
+  std::string qos_path;
+  std::string interface_name = "lo";
+  std::vector<std::string> dds_peers = {"127.0.0.1"};
+};
+
+struct ReceivedEvent {
+  exo_SafetyEvent event;
+  int64_t received_realtime_ns;
+};
+
+class Client {
+ public:
+  explicit Client(const ClientOptions& options);
+  ~Client();
+
+  std::map<std::string, exo_ServiceStatus> statuses() const;
+  bool safety_state(exo_SafetyState& out) const;
+  std::vector<ReceivedEvent> events() const;
+  // Sends an operator command and waits for the reply with its request id.
+  // Returns false (with `reason` saying why) if nobody answered in time.
+  bool send(exo_OperatorCommand cmd, double timeout_s, exo_CommandReply& reply, std::string& reason);
+
+ private:
+  rt::QosProfile profile_;
+  std::unique_ptr<rt::Participant> participant_;
+  mutable std::mutex mu_;
+  std::map<std::string, exo_ServiceStatus> statuses_;
+  exo_SafetyState safety_{};
+  bool have_safety_ = false;
+  std::vector<ReceivedEvent> events_;
+  std::map<uint64_t, exo_CommandReply> replies_;
+  rt::Reader<exo_ServiceStatus> status_reader_;
+  rt::Reader<exo_SafetyState> safety_reader_;
+  rt::Reader<exo_SafetyEvent> event_reader_;
+  rt::Reader<exo_CommandReply> reply_reader_;
+  rt::Writer<exo_OperatorCommand> command_writer_;
+};
+
+const char* level_name(uint8_t level);
+const char* lifecycle_name(uint8_t state);
+
+}  // namespace exo::ctl

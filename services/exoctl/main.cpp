@@ -1,0 +1,217 @@
+// exoctl: the stack's command-line tool. `run` starts a manifest; `status`, `monitor`, `estop`,
+// `reset` and `mode` work over DDS from any host on the domain.
+#include <CLI/CLI.hpp>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <iomanip>
+#include <iostream>
+#include <thread>
+
+#include "client.hpp"
+#include "exo/runtime/clock.hpp"
+#include "manifest.hpp"
+#include "run.hpp"
+
+namespace {
+
+using exo::ctl::Client;
+using exo::ctl::ClientOptions;
+
+uint32_t default_domain() {
+  const char* d = std::getenv("EXO_DOMAIN");
+  return d ? static_cast<uint32_t>(std::strtoul(d, nullptr, 10)) : 0;
+}
+
+void add_client_options(CLI::App* cmd, ClientOptions& o) {
+  cmd->add_option("--domain", o.domain, "DDS domain id (default $EXO_DOMAIN or 0)")->check(CLI::Range(0, 230));
+  cmd->add_option("--dds", o.vendor, "vendor of exoctl's own participant")->check(CLI::IsMember({"cyclone", "fastdds"}));
+  cmd->add_option("--qos", o.qos_path, "QoS profile (default deploy/qos.yaml)");
+  cmd->add_option("--iface", o.interface_name, "network interface for DDS");
+  cmd->add_option("--dds-peers", o.dds_peers, "unicast discovery peers")->delimiter(',');
+}
+
+void wait_discovery(double seconds) {
+  std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<int>(seconds * 1000)));
+}
+
+void print_status_table(const std::map<std::string, exo_ServiceStatus>& st, std::ostream& out) {
+  const int64_t now = exo::rt::realtime_ns();
+  out << std::left << std::setw(20) << "SERVICE" << std::setw(12) << "HOST" << std::setw(9) << "VENDOR" << std::setw(8)
+      << "PID" << std::setw(11) << "STATE" << std::right << std::setw(10) << "CYCLES" << std::setw(9) << "RATE"
+      << std::setw(10) << "LATE p99" << std::setw(10) << "COMP p50" << std::setw(8) << "MISSES" << std::setw(7) << "GAPS"
+      << std::setw(7) << "CPU%" << std::setw(8) << "AGE" << "\n";
+  for (const auto& [name, s] : st) {
+    const double age_s = static_cast<double>(now - s.stamp_ns) * 1e-9;
+    out << std::left << std::setw(20) << name << std::setw(12) << s.host << std::setw(9) << s.vendor << std::setw(8) << s.pid
+        << std::setw(11) << exo::ctl::lifecycle_name(s.lifecycle) << std::right << std::setw(10) << s.cycles << std::fixed
+        << std::setprecision(0) << std::setw(8) << s.rate_hz << "/s" << std::setw(7) << s.lateness_p99_us << " us"
+        << std::setw(7) << s.compute_p50_us << " us" << std::setw(8) << s.deadline_misses << std::setw(7) << s.sequence_gaps
+        << std::setprecision(1) << std::setw(7) << s.cpu_percent << std::setw(7) << age_s << "s"
+        << (s.lifecycle == exo_kLifecycleActive && age_s > 2.0 ? "  (stale: lost?)" : "") << "\n";
+    if (s.detail[0]) out << "    " << s.detail << "\n";
+  }
+  if (st.empty()) out << "(no service seen on this domain)\n";
+}
+
+std::string operator_name_default() {
+  const char* u = std::getenv("USER");
+  return u ? u : "operator";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"exoctl: run and operate the knee exoskeleton stack"};
+  app.require_subcommand(1);
+
+  exo::ctl::RunOptions run_opt;
+  std::string manifest_path;
+  auto* run = app.add_subcommand("run", "start the services of a manifest, supervise them, report");
+  run->add_option("manifest", manifest_path, "deployment manifest (deploy/*.yaml)")->required();
+  run->add_option("--duration", run_opt.duration_s, "seconds to run once every service is active (default: until Ctrl-C)")
+      ->check(CLI::NonNegativeNumber);
+  run->add_option("--report", run_opt.report_path, "write the run report (JSON) here");
+  run->add_option("--host", run_opt.host, "start only this host's services");
+  run->add_option("--domain", run_opt.domain_override, "DDS domain id (overrides the manifest)")->check(CLI::Range(0, 230));
+  run->add_option("--work-dir", run_opt.work_dir, "directory for the services' statistics files");
+  run->add_option("--startup-timeout", run_opt.startup_timeout_s, "seconds for every service to become active")
+      ->check(CLI::PositiveNumber);
+  bool quiet = false;
+  run->add_flag("--quiet", quiet, "no progress lines");
+
+  auto* check = app.add_subcommand("check", "validate a manifest and every service's configuration, start nothing");
+  std::string check_path;
+  check->add_option("manifest", check_path)->required();
+
+  ClientOptions co;
+  co.domain = default_domain();
+  double wait_s = 1.5;
+  auto* status = app.add_subcommand("status", "list the services alive on the domain, from their heartbeats");
+  add_client_options(status, co);
+  status->add_option("--wait", wait_s, "seconds to listen before printing")->check(CLI::PositiveNumber);
+  bool status_json = false;
+  status->add_flag("--json", status_json, "print JSON");
+
+  std::string op_name = operator_name_default(), reason;
+  auto* estop = app.add_subcommand("estop", "latch an e-stop in the safety supervisor");
+  add_client_options(estop, co);
+  estop->add_option("--operator", op_name, "who asks");
+  estop->add_option("--reason", reason, "why");
+
+  auto* reset = app.add_subcommand("reset", "ask the supervisor to clear a latched e-stop");
+  add_client_options(reset, co);
+  reset->add_option("--operator", op_name, "who asks")->required();
+  reset->add_option("--reason", reason, "why it is safe now")->required();
+
+  std::string mode_service, mode_name;
+  auto* mode = app.add_subcommand("mode", "change a controller's mode (off, transparent, admittance)");
+  add_client_options(mode, co);
+  mode->add_option("service", mode_service)->required();
+  mode->add_option("mode", mode_name)->required();
+  mode->add_option("--operator", op_name, "who asks");
+
+  double monitor_s = 0;
+  bool once = false;
+  auto* monitor = app.add_subcommand("monitor", "live view: rates, latencies, deadline misses, safety state");
+  add_client_options(monitor, co);
+  monitor->add_option("--duration", monitor_s, "stop after this many seconds (default: until Ctrl-C)");
+  monitor->add_flag("--once", once, "print one frame and exit");
+
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    if (*run || *check) {
+      std::vector<std::string> errors;
+      const auto m = exo::ctl::load_manifest(*run ? manifest_path : check_path, errors);
+      if (!m) {
+        for (const auto& e : errors) std::cerr << e << "\n";
+        std::cerr << "exoctl: manifest refused, nothing started\n";
+        return 2;
+      }
+      if (*check) {
+        std::vector<const exo::ctl::ServiceSpec*> all;
+        for (const auto& s : m->services) all.push_back(&s);
+        const int bad = exo::ctl::check_services(*m, all, run_opt);
+        std::cout << check_path << ": " << (bad ? "refused" : "ok") << " (" << m->services.size() << " services)\n";
+        return bad ? 2 : 0;
+      }
+      run_opt.progress = !quiet;
+      return exo::ctl::run_manifest(*m, run_opt);
+    }
+    Client client(co);
+    if (*status) {
+      wait_discovery(wait_s);
+      const auto st = client.statuses();
+      if (status_json) {
+        nlohmann::json j = nlohmann::json::array();
+        for (const auto& [name, s] : st)
+          j.push_back({{"name", name}, {"host", s.host}, {"vendor", s.vendor}, {"pid", s.pid},
+                       {"state", exo::ctl::lifecycle_name(s.lifecycle)}, {"cycles", s.cycles}, {"rate_hz", s.rate_hz},
+                       {"lateness_p99_us", s.lateness_p99_us}, {"deadline_misses", s.deadline_misses},
+                       {"sequence_gaps", s.sequence_gaps}, {"cpu_percent", s.cpu_percent}, {"detail", s.detail}});
+        std::cout << j.dump(2) << "\n";
+      } else {
+        print_status_table(st, std::cout);
+        exo_SafetyState ss{};
+        if (client.safety_state(ss))
+          std::cout << "safety: " << exo::ctl::level_name(ss.level) << (ss.latched ? " (latched)" : "")
+                    << (ss.cause[0] ? std::string(": ") + ss.cause + " [" + ss.source + "]" : "") << "\n";
+      }
+      return 0;
+    }
+    if (*estop || *reset || *mode) {
+      exo_OperatorCommand cmd{};
+      cmd.kind = *estop ? exo_kCommandEStop : *reset ? exo_kCommandReset : exo_kCommandSetMode;
+      exo::rt::set_string(cmd.operator_name, op_name);
+      exo::rt::set_string(cmd.reason, reason);
+      if (*mode) {
+        exo::rt::set_string(cmd.target, mode_service);
+        exo::rt::set_string(cmd.name, mode_name);
+      }
+      exo_CommandReply reply{};
+      std::string why;
+      if (!client.send(cmd, 5.0, reply, why)) {
+        std::cerr << "exoctl: " << why << "\n";
+        return 3;
+      }
+      std::cout << (reply.accepted ? "accepted" : "refused") << " by " << reply.responder << ": " << reply.reason << "\n";
+      return reply.accepted ? 0 : 1;
+    }
+    if (*monitor) {
+      const int64_t end = monitor_s > 0 ? exo::rt::mono_ns() + static_cast<int64_t>(monitor_s * 1e9) : INT64_MAX;
+      wait_discovery(once ? 1.5 : 0.5);
+      const bool tty = isatty(STDOUT_FILENO) && !once;
+      do {
+        if (tty) std::cout << "\x1b[H\x1b[2J";
+        std::cout << "exoctl monitor  domain " << co.domain << "  " << std::fixed << std::setprecision(1) << "\n\n";
+        print_status_table(client.statuses(), std::cout);
+        exo_SafetyState ss{};
+        std::cout << "\nsafety: ";
+        if (client.safety_state(ss))
+          std::cout << exo::ctl::level_name(ss.level) << (ss.latched ? " (latched)" : "")
+                    << (ss.cause[0] ? std::string(": ") + ss.cause + " [" + ss.source + "]" : "") << "\n";
+        else
+          std::cout << "no supervisor seen\n";
+        const auto ev = client.events();
+        std::cout << "events (last 8 of " << ev.size() << "):\n";
+        for (size_t i = ev.size() > 8 ? ev.size() - 8 : 0; i < ev.size(); ++i) {
+          const auto& e = ev[i].event;
+          const std::time_t t = static_cast<std::time_t>(e.stamp_ns / 1'000'000'000);
+          std::cout << "  " << std::put_time(std::localtime(&t), "%H:%M:%S") << "  " << exo::ctl::level_name(e.from_level)
+                    << " -> " << exo::ctl::level_name(e.to_level) << "  " << e.cause << " [" << e.source << "] " << e.detail
+                    << "\n";
+        }
+        std::cout << std::flush;
+        if (once) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      } while (exo::rt::mono_ns() < end);
+      return 0;
+    }
+  } catch (const std::exception& ex) {
+    std::cerr << "exoctl: " << ex.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

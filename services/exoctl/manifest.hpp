@@ -1,0 +1,48 @@
+// A deployment manifest (deploy/*.yaml): hosts, services, each service's vendor and parameters,
+// and the QoS profile. Parsed and validated completely before anything starts.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace exo::ctl {
+
+struct HostSpec {
+  std::string name;
+  std::string address = "127.0.0.1";
+  std::string interface_name = "lo";
+};
+
+struct ServiceSpec {
+  std::string name;
+  std::string executable;
+  std::string host;
+  std::string dds = "cyclone";
+  std::vector<std::pair<std::string, std::string>> params;  // in manifest order
+  bool restart_on_failure = false;
+  double restart_delay_s = 1.0;
+  int line = 0;
+};
+
+struct Manifest {
+  std::string path;
+  std::string name;
+  std::string description;
+  uint32_t domain = 0;
+  std::string qos_profile;  // absolute path
+  std::vector<HostSpec> hosts;
+  std::vector<ServiceSpec> services;
+  const ServiceSpec* service(const std::string& name) const;
+};
+
+// The executables exoctl knows how to run; a manifest naming another is refused.
+const std::vector<std::string>& known_executables();
+
+// Every problem is reported as "file:line: what is wrong"; nullopt if there was any.
+std::optional<Manifest> load_manifest(const std::string& path, std::vector<std::string>& errors);
+std::optional<Manifest> parse_manifest(const std::string& text, const std::string& path,
+                                       std::vector<std::string>& errors);
+
+}  // namespace exo::ctl

@@ -1,0 +1,436 @@
+// exoctl run: starts a manifest's services, supervises them, stops them all cleanly, and turns
+// their statistics and the safety events into the run report.
+#include "run.hpp"
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <thread>
+
+#include "client.hpp"
+#include "exo/runtime/clock.hpp"
+#include "exo/runtime/service.hpp"
+
+namespace exo::ctl {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::atomic<int> g_signal{0};
+void on_signal(int sig) { g_signal.store(sig); }
+
+std::string bin_dir() {
+  std::error_code ec;
+  return fs::read_symlink("/proc/self/exe", ec).parent_path().string();
+}
+
+struct Child {
+  const ServiceSpec* spec = nullptr;
+  std::vector<std::string> argv;
+  pid_t pid = -1;
+  int exit_code = 0;  // of the last process; negative = killed by that signal
+  bool running = false;
+  bool stopped_by_us = false;
+  int restarts = 0;
+  int64_t restart_at_ns = 0;
+  std::vector<int> exits;  // every exit code seen (restarts included)
+  std::vector<int> pids;
+};
+
+std::vector<std::string> service_argv(const Manifest& m, const ServiceSpec& s, const HostSpec& host,
+                                      const RunOptions& o, const std::string& stats_path,
+                                      const std::vector<std::string>& peers) {
+  std::vector<std::string> a = {bin_dir() + "/" + s.executable,
+                                "--name", s.name,
+                                "--dds", s.dds,
+                                "--domain", std::to_string(o.domain_override >= 0 ? static_cast<uint32_t>(o.domain_override) : m.domain),
+                                "--qos", m.qos_profile,
+                                "--host", host.name,
+                                "--iface", host.interface_name,
+                                "--stats-out", stats_path,
+                                "--startup-timeout", std::to_string(o.startup_timeout_s)};
+  if (!peers.empty()) {
+    std::string p;
+    for (const auto& n : peers) p += (p.empty() ? "" : ",") + n;
+    a.push_back("--peers");
+    a.push_back(p);
+  }
+  for (const auto& [k, v] : s.params) {
+    a.push_back("-p");
+    a.push_back(k + "=" + v);
+  }
+  return a;
+}
+
+pid_t spawn(const std::vector<std::string>& argv) {
+  std::vector<char*> args;
+  for (const auto& s : argv) args.push_back(const_cast<char*>(s.c_str()));
+  args.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    // The services get exoctl's signals only through exoctl: Ctrl-C in a terminal reaches the
+    // whole foreground group, and a clean stop needs one order.
+    setpgid(0, 0);
+    signal(SIGINT, SIG_DFL);
+    signal(SIGTERM, SIG_DFL);
+    execv(args[0], args.data());
+    std::fprintf(stderr, "exoctl: cannot execute %s: %s\n", args[0], std::strerror(errno));
+    _exit(127);
+  }
+  return pid;
+}
+
+int decode_status(int status) {
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) return -WTERMSIG(status);
+  return -1;
+}
+
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return nullptr;
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const std::exception&) {
+    return nullptr;
+  }
+}
+
+std::string fmt_us(double us) {
+  char b[32];
+  if (us >= 1000.0) std::snprintf(b, sizeof b, "%.2f ms", us / 1000.0);
+  else std::snprintf(b, sizeof b, "%.0f us", us);
+  return b;
+}
+
+}  // namespace
+
+int check_services(const Manifest& m, const std::vector<const ServiceSpec*>& services, const RunOptions& o) {
+  // Every service validates its own parameters first, so nothing starts if any is wrong.
+  int failures = 0;
+  for (const ServiceSpec* s : services) {
+    const HostSpec& host = *std::find_if(m.hosts.begin(), m.hosts.end(), [&](const HostSpec& h) { return h.name == s->host; });
+    auto argv = service_argv(m, *s, host, o, "/dev/null", {});
+    argv.push_back("--check-config");
+    const pid_t pid = spawn(argv);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    const int code = decode_status(status);
+    if (code != 0) {
+      std::cerr << m.path << ":" << s->line << ": service " << s->name << ": configuration refused (exit " << code << ")\n";
+      ++failures;
+    }
+  }
+  return failures;
+}
+
+int run_manifest(const Manifest& m, const RunOptions& o) {
+  std::vector<const ServiceSpec*> selected;
+  for (const auto& s : m.services)
+    if (o.host.empty() || s.host == o.host) selected.push_back(&s);
+  if (selected.empty()) {
+    std::cerr << "exoctl: no service of " << m.path << " runs on host '" << o.host << "'\n";
+    return 2;
+  }
+  if (check_services(m, selected, o) != 0) {
+    std::cerr << "exoctl: nothing started\n";
+    return 2;
+  }
+  const uint32_t domain = o.domain_override >= 0 ? static_cast<uint32_t>(o.domain_override) : m.domain;
+  std::string work = o.work_dir;
+  if (work.empty()) {
+    char tmpl[] = "/tmp/exoctl-run-XXXXXX";
+    work = mkdtemp(tmpl);
+  }
+  fs::create_directories(work);
+
+  ClientOptions co;
+  co.domain = domain;
+  co.qos_path = m.qos_profile;
+  Client client(co);
+
+  struct sigaction sa{};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  std::vector<std::string> all_names;
+  for (const auto& s : m.services) all_names.push_back(s.name);
+  std::vector<Child> children;
+  for (const ServiceSpec* s : selected) {
+    Child c;
+    c.spec = s;
+    const HostSpec& host = *std::find_if(m.hosts.begin(), m.hosts.end(), [&](const HostSpec& h) { return h.name == s->host; });
+    // The clock of the loop waits for every other service; the others only for their matches.
+    std::vector<std::string> peers;
+    if (s->executable == "exo-sim")
+      for (const auto& n : all_names) if (n != s->name) peers.push_back(n);
+    c.argv = service_argv(m, *s, host, o, work + "/" + s->name + ".json", peers);
+    children.push_back(std::move(c));
+  }
+  const int64_t launch_ns = rt::mono_ns();
+  const int64_t launch_rt_ns = rt::realtime_ns();
+  std::cout << "exoctl: starting " << m.name << " (" << children.size() << " services, DDS domain " << domain
+            << ", work directory " << work << ")\n" << std::flush;
+  for (auto& c : children) {
+    c.pid = spawn(c.argv);
+    c.pids.push_back(c.pid);
+    c.running = true;
+  }
+
+  // The duration counts from the moment every service is active (the loop is running).
+  int64_t active_ns = 0;
+  int64_t stop_at_ns = INT64_MAX;
+  bool stopping = false;
+  int64_t stop_requested_ns = 0;
+  std::string stop_reason;
+  int64_t last_progress = 0;
+  for (;;) {
+    const int64_t now = rt::mono_ns();
+    for (auto& c : children) {
+      if (!c.running) {
+        if (!stopping && c.restart_at_ns != 0 && now >= c.restart_at_ns) {
+          c.restart_at_ns = 0;
+          c.pid = spawn(c.argv);
+          c.pids.push_back(c.pid);
+          c.running = true;
+          ++c.restarts;
+          std::cout << "exoctl: restarted " << c.spec->name << " (pid " << c.pid << ")\n" << std::flush;
+        }
+        continue;
+      }
+      int status = 0;
+      if (waitpid(c.pid, &status, WNOHANG) == c.pid) {
+        c.running = false;
+        c.exit_code = decode_status(status);
+        c.exits.push_back(c.exit_code);
+        if (!stopping) {
+          std::cout << "exoctl: " << c.spec->name << " (pid " << c.pid << ") exited with "
+                    << (c.exit_code < 0 ? "signal " + std::to_string(-c.exit_code) : "code " + std::to_string(c.exit_code))
+                    << (c.spec->restart_on_failure ? ", restarting in " + std::to_string(c.spec->restart_delay_s) + " s" : "")
+                    << "\n" << std::flush;
+          if (c.spec->restart_on_failure)
+            c.restart_at_ns = now + static_cast<int64_t>(c.spec->restart_delay_s * 1e9);
+        }
+      }
+    }
+    if (!active_ns) {
+      const auto st = client.statuses();
+      const bool all = std::all_of(children.begin(), children.end(), [&](const Child& c) {
+        auto it = st.find(c.spec->name);
+        return it != st.end() && it->second.lifecycle == exo_kLifecycleActive;
+      });
+      if (all) {
+        active_ns = now;
+        if (o.duration_s > 0) stop_at_ns = now + static_cast<int64_t>(o.duration_s * 1e9);
+        std::cout << "exoctl: all services active after " << std::fixed << std::setprecision(2)
+                  << static_cast<double>(now - launch_ns) * 1e-9 << " s; running"
+                  << (o.duration_s > 0 ? " for " + std::to_string(o.duration_s) + " s" : " until Ctrl-C") << "\n" << std::flush;
+      } else if (now - launch_ns > static_cast<int64_t>((o.startup_timeout_s + 2.0) * 1e9) && !stopping) {
+        std::string missing;
+        for (const auto& c : children) {
+          auto it = st.find(c.spec->name);
+          if (it == st.end() || it->second.lifecycle != exo_kLifecycleActive)
+            missing += (missing.empty() ? "" : ", ") + c.spec->name +
+                       (it == st.end() ? " (never seen)" : std::string(" (") + lifecycle_name(it->second.lifecycle) + ": " + it->second.detail + ")");
+        }
+        stop_reason = "start-up timeout: not active: " + missing;
+        std::cerr << "exoctl: " << stop_reason << "\n";
+        stopping = true;
+        stop_requested_ns = now;
+      }
+    }
+    if (!stopping && (g_signal.load() != 0 || now >= stop_at_ns)) {
+      stop_reason = g_signal.load() ? std::string("signal ") + strsignal(g_signal.load()) : "duration elapsed";
+      stopping = true;
+      stop_requested_ns = now;
+    }
+    if (!stopping && std::none_of(children.begin(), children.end(), [](const Child& c) { return c.running || c.restart_at_ns; })) {
+      stop_reason = "every service exited";
+      stopping = true;
+      stop_requested_ns = now;
+    }
+    if (stopping) break;
+    if (o.progress && active_ns && now - last_progress > 2'000'000'000) {
+      last_progress = now;
+      const auto st = client.statuses();
+      exo_SafetyState ss{};
+      const bool have = client.safety_state(ss);
+      auto sim = std::find_if(children.begin(), children.end(), [](const Child& c) { return c.spec->executable == "exo-sim"; });
+      std::cout << "exoctl: t=" << std::fixed << std::setprecision(1) << static_cast<double>(now - active_ns) * 1e-9 << " s";
+      if (sim != children.end() && st.count(sim->spec->name))
+        std::cout << "  cycles " << st.at(sim->spec->name).cycles << " (" << std::setprecision(0) << st.at(sim->spec->name).rate_hz << " Hz)";
+      std::cout << "  safety " << (have ? level_name(ss.level) : "unknown") << "\n" << std::flush;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+
+  // Stop: every service at once (each finishes its cycle and writes its statistics).
+  for (auto& c : children)
+    if (c.running) {
+      c.stopped_by_us = true;
+      kill(c.pid, SIGTERM);
+    }
+  const int64_t kill_at = rt::mono_ns() + 5'000'000'000LL;
+  while (std::any_of(children.begin(), children.end(), [](const Child& c) { return c.running; })) {
+    for (auto& c : children) {
+      if (!c.running) continue;
+      int status = 0;
+      if (waitpid(c.pid, &status, WNOHANG) == c.pid) {
+        c.running = false;
+        c.exit_code = decode_status(status);
+        c.exits.push_back(c.exit_code);
+      } else if (rt::mono_ns() > kill_at) {
+        std::cerr << "exoctl: " << c.spec->name << " did not stop within 5 s: killed\n";
+        kill(c.pid, SIGKILL);
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+
+  // The report.
+  nlohmann::json report;
+  report["manifest"] = m.path;
+  report["name"] = m.name;
+  report["domain"] = domain;
+  report["stop_reason"] = stop_reason;
+  report["startup_s"] = active_ns ? static_cast<double>(active_ns - launch_ns) * 1e-9 : -1.0;
+  nlohmann::json services = nlohmann::json::array();
+  nlohmann::json deadline = nlohmann::json::object(), gaps = nlohmann::json::object();
+  nlohmann::json per_service = nlohmann::json::object();
+  double cpu_s = 0, wall_s = 0;
+  nlohmann::json device;
+  for (const auto& c : children) {
+    const nlohmann::json stats = read_json(work + "/" + c.spec->name + ".json");
+    services.push_back({{"name", c.spec->name},
+                        {"executable", c.spec->executable},
+                        {"vendor", c.spec->dds},
+                        {"host", c.spec->host},
+                        {"pid", c.pid},
+                        {"pids", c.pids},
+                        {"exit_code", c.exit_code},
+                        {"exit_codes", c.exits},
+                        {"restarts", c.restarts}});
+    if (stats.is_null()) continue;
+    per_service[c.spec->name] = stats;
+    if (stats.contains("readers"))
+      for (const auto& [topic, r] : stats["readers"].items()) {
+        deadline[topic] = deadline.value(topic, 0) + r.value("deadline_misses", 0);
+        gaps[topic] = gaps.value(topic, 0) + r.value("sequence_gaps", 0);
+      }
+    cpu_s += stats.value("cpu_s", 0.0);
+    wall_s = std::max(wall_s, stats.value("uptime_s", 0.0));
+    if (stats.contains("device")) device = stats["device"];
+  }
+  report["services"] = services;
+  report["deadline_misses"] = deadline;
+  report["sequence_gaps"] = gaps;
+  if (!device.is_null()) {
+    report["duration_s"] = device["duration_s"];
+    report["cycles"] = device["cycles"];
+    report["commands_applied"] = device["commands_applied"];
+    const double cycles = device["cycles"].get<double>();
+    report["commands_applied_pct"] = cycles > 0 ? 100.0 * device["commands_applied"].get<double>() / cycles : 0.0;
+    report["e2e_latency_us"] = device["e2e_latency_us"];
+    report["tracking_rmse_deg"] = device["tracking_rmse_deg"];
+    report["watchdog"] = device["watchdog"];
+    report["loop_mode"] = device["mode"];
+    const nlohmann::json& sim = per_service[std::find_if(children.begin(), children.end(), [](const Child& c) {
+                                                 return c.spec->executable == "exo-sim";
+                                               })->spec->name];
+    report["loop_lateness_us"] = sim["lateness_us"];
+    report["loop_compute_us"] = sim["compute_us"];
+    if (sim.contains("human_torque_rms_nm")) report["human_torque_rms_nm"] = sim["human_torque_rms_nm"];
+  } else {
+    report["duration_s"] = 0;
+    report["cycles"] = 0;
+    report["commands_applied"] = 0;
+  }
+  report["cpu_percent_of_one_core"] = wall_s > 0 ? 100.0 * cpu_s / wall_s : 0.0;
+  nlohmann::json events = nlohmann::json::array(), shutdown_events = nlohmann::json::array();
+  for (const auto& e : client.events()) {
+    nlohmann::json j = {{"time_s", static_cast<double>(e.event.stamp_ns - launch_rt_ns) * 1e-9},
+                        {"level", level_name(e.event.to_level)},
+                        {"from", level_name(e.event.from_level)},
+                        {"cause", e.event.cause},
+                        {"source", e.event.source},
+                        {"detail", e.event.detail}};
+    // Events after the stop was requested come from the stop itself (streams ending).
+    const double stop_rel_s = static_cast<double>(stop_requested_ns - launch_ns) * 1e-9;
+    (j["time_s"].get<double>() <= stop_rel_s ? events : shutdown_events).push_back(j);
+  }
+  report["safety_events"] = events;
+  report["shutdown_safety_events"] = shutdown_events;
+  report["per_service"] = per_service;
+
+  if (!o.report_path.empty()) {
+    std::ofstream out(o.report_path);
+    out << report.dump(2) << "\n";
+  }
+  print_summary(report, std::cout);
+  const bool clean = std::all_of(children.begin(), children.end(), [](const Child& c) {
+    return c.exit_code == 0 || c.exit_code == -SIGTERM;
+  });
+  return active_ns && clean ? 0 : 1;
+}
+
+void print_summary(const nlohmann::json& r, std::ostream& out) {
+  out << "\n=== run " << r.value("name", "?") << ": " << r.value("stop_reason", "") << " ===\n";
+  out << std::fixed << std::setprecision(2);
+  const double cycles = r.value("cycles", 0.0);
+  out << "loop:        " << r.value("duration_s", 0.0) << " s, " << static_cast<uint64_t>(cycles) << " cycles ("
+      << r.value("loop_mode", "?") << ")\n";
+  out << "commands:    " << r.value("commands_applied", 0) << " applied in time ("
+      << r.value("commands_applied_pct", 0.0) << " % of cycles)\n";
+  if (r.contains("e2e_latency_us")) {
+    const auto& l = r["e2e_latency_us"];
+    out << "latency:     sensor sample -> command at the device: p50 " << fmt_us(l.value("p50", 0.0)) << ", p99 "
+        << fmt_us(l.value("p99", 0.0)) << ", max " << fmt_us(l.value("max", 0.0)) << "\n";
+  }
+  if (r.contains("loop_lateness_us")) {
+    const auto& l = r["loop_lateness_us"];
+    out << "loop timing: wake-up lateness p50 " << fmt_us(l.value("p50", 0.0)) << ", p99 " << fmt_us(l.value("p99", 0.0))
+        << ", max " << fmt_us(l.value("max", 0.0)) << "\n";
+  }
+  out << "tracking:    RMSE reference vs knee angle " << r.value("tracking_rmse_deg", 0.0) << " deg\n";
+  out << "CPU:         " << r.value("cpu_percent_of_one_core", 0.0) << " % of one core, all services\n";
+  out << "deadlines:   ";
+  bool any = false;
+  for (const auto& [t, n] : r.value("deadline_misses", nlohmann::json::object()).items()) {
+    if (n.get<uint64_t>() == 0) continue;
+    out << (any ? ", " : "") << t << " " << n.get<uint64_t>() << " missed";
+    any = true;
+  }
+  out << (any ? "" : "no deadline missed") << " (all readers)\n";
+  const auto& ev = r.value("safety_events", nlohmann::json::array());
+  out << "safety:      " << ev.size() << " event(s)\n";
+  for (const auto& e : ev)
+    out << "  " << std::setw(7) << e.value("time_s", 0.0) << " s  " << std::setw(15) << std::left << e.value("level", "")
+        << std::right << " " << e.value("cause", "") << " [" << e.value("source", "") << "] " << e.value("detail", "") << "\n";
+  if (r.contains("watchdog")) {
+    out << "watchdog:    device-side transitions:";
+    const auto& t = r["watchdog"]["transitions"];
+    if (t.empty()) out << " none";
+    out << "\n";
+    for (const auto& e : t)
+      out << "  " << std::setw(7) << e.value("time_s", 0.0) << " s  torque " << (e.value("motor_on", false) ? "on " : "off")
+          << "  " << e.value("trips", "") << "\n";
+  }
+  out << "services:\n";
+  for (const auto& s : r.value("services", nlohmann::json::array()))
+    out << "  " << std::setw(20) << std::left << s.value("name", "") << std::right << " " << std::setw(8)
+        << s.value("vendor", "") << "  pid " << std::setw(7) << s.value("pid", 0) << "  exit " << s.value("exit_code", 0)
+        << (s.value("restarts", 0) ? "  restarts " + std::to_string(s.value("restarts", 0)) : "") << "\n";
+  out << std::flush;
+}
+
+}  // namespace exo::ctl

@@ -1,0 +1,612 @@
+// exo::sim plant: leg + SEA + wearer + EMG synthesis. See plant.hpp for conventions.
+#include "exo/sim/plant.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace exo::sim {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// Winter, Biomechanics and Motor Control of Human Movement, 4th ed., Table 4.1 (fractions of body
+// mass M and of the segment length) and Fig. 4.1 (segment lengths as fractions of height H).
+constexpr double kShankMassFraction = 0.0465;        // "leg"
+constexpr double kShankLengthFraction = 0.246;       // knee to ankle, of H
+constexpr double kShankComFraction = 0.433;          // from the proximal end (knee)
+constexpr double kShankGyrationComFraction = 0.302;  // about the centre of mass
+constexpr double kFootMassFraction = 0.0145;
+constexpr double kFootLengthFraction = 0.152;  // of H
+constexpr double kFootGyrationComFraction = 0.475;
+constexpr double kAnkleHeightFraction = 0.039;  // of H
+
+// Gait trajectory: knee flexion in degrees, q(p) = a0 + sum_n a_n cos(2 pi n p) + b_n sin(2 pi n
+// p), p = phase in [0, 1), p = 0 at heel strike. Least-squares fit (6 harmonics, 0.3 deg RMS
+// residual) of a piecewise-linear curve through key points of a normal adult knee flexion curve
+// (Winter's normal-cadence knee angle; Perry & Burnfield): (0 %, 4), (5, 11), (10, 17), (15, 19.5),
+// (20, 18), (25, 14.5), (30, 10.5), (35, 7), (40, 5), (45, 5.5), (50, 9), (55, 17), (60, 30), (65,
+// 45), (70, 60), (73, 63), (76, 62), (80, 57), (85, 45), (90, 27), (95, 11) deg. The fitted curve:
+// stance peak 19.0 deg at 15 %, minimum 5.1 deg at 42 %, swing peak 62.8 deg at 74 %.
+constexpr double kGaitA0Deg = 23.8250;
+constexpr std::array<double, 6> kGaitCosDeg{1.0386, -15.3144, -2.1706, -0.7461, -0.8006, -0.2405};
+constexpr std::array<double, 6> kGaitSinDeg{-20.6953, 3.7956, 3.5980, 0.1860, 0.2532, 0.3848};
+
+bool finite(double x) noexcept {
+  return std::isfinite(x);
+}
+
+// Butterworth 2nd-order section (Q = 1/sqrt(2)) by the bilinear transform with prewarping.
+BiquadCoefficients butterworth2(double cutoff_hz, double fs_hz, bool highpass) noexcept {
+  const double k = std::tan(kPi * cutoff_hz / fs_hz);
+  const double q = 1.0 / std::numbers::sqrt2;
+  const double norm = 1.0 / (1.0 + k / q + k * k);
+  BiquadCoefficients c;
+  if (highpass) {
+    c.b0 = norm;
+    c.b1 = -2.0 * norm;
+  } else {
+    c.b0 = k * k * norm;
+    c.b1 = 2.0 * c.b0;
+  }
+  c.b2 = c.b0;
+  c.a1 = 2.0 * (k * k - 1.0) * norm;
+  c.a2 = (1.0 - k / q + k * k) * norm;
+  return c;
+}
+
+// Direct Form II transposed.
+double biquad(const BiquadCoefficients& c, double x, BiquadState& s) noexcept {
+  const double y = c.b0 * x + s.z1;
+  s.z1 = c.b1 * x - c.a1 * y + s.z2;
+  s.z2 = c.b2 * x - c.a2 * y;
+  return y;
+}
+
+// Torque of a one-sided spring-damper stop: positive pushes back towards the allowed side.
+// penetration > 0 when beyond the stop; penetration_rate = d(penetration)/dt. Never pulls.
+double stop_torque(double penetration, double penetration_rate, double k, double b) noexcept {
+  if (penetration <= 0.0) return 0.0;
+  return std::max(0.0, k * penetration + b * penetration_rate);
+}
+
+void append(std::vector<std::string>& out, bool bad, const std::string& msg) {
+  if (bad) out.push_back(msg);
+}
+
+std::string num(double x) {
+  std::ostringstream os;
+  os << x;
+  return os.str();
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+LegModel LegModel::from_subject(const SubjectParams& subject, const ExoSegmentParams& exo) {
+  const double m = subject.body_mass_kg;
+  const double h = subject.height_m;
+  LegModel leg;
+  // Shank (Winter Table 4.1 "leg"; Fig. 4.1 length 0.246 H).
+  leg.shank_mass_kg = kShankMassFraction * m;
+  leg.shank_length_m = kShankLengthFraction * h;
+  leg.shank_com_from_knee_m = kShankComFraction * leg.shank_length_m;
+  const double rho_shank = kShankGyrationComFraction * leg.shank_length_m;
+  leg.shank_inertia_com_kg_m2 = leg.shank_mass_kg * rho_shank * rho_shank;
+  // Foot (Winter Table 4.1 "foot"; Fig. 4.1 foot length 0.152 H, ankle height 0.039 H).
+  leg.foot_mass_kg = kFootMassFraction * m;
+  leg.foot_length_m = kFootLengthFraction * h;
+  leg.foot_com_from_knee_m = leg.shank_length_m + 0.5 * kAnkleHeightFraction * h;
+  const double rho_foot = kFootGyrationComFraction * leg.foot_length_m;
+  leg.foot_inertia_com_kg_m2 = leg.foot_mass_kg * rho_foot * rho_foot;
+  leg.exo = exo;
+
+  // Lumped about the knee (parallel-axis theorem).
+  leg.human_mass_kg = leg.shank_mass_kg + leg.foot_mass_kg;
+  leg.human_first_moment_kg_m =
+      leg.shank_mass_kg * leg.shank_com_from_knee_m + leg.foot_mass_kg * leg.foot_com_from_knee_m;
+  leg.human_inertia_kg_m2 =
+      leg.shank_inertia_com_kg_m2 +
+      leg.shank_mass_kg * leg.shank_com_from_knee_m * leg.shank_com_from_knee_m +
+      leg.foot_inertia_com_kg_m2 +
+      leg.foot_mass_kg * leg.foot_com_from_knee_m * leg.foot_com_from_knee_m;
+  leg.total_mass_kg = leg.human_mass_kg + exo.mass_kg;
+  leg.total_first_moment_kg_m = leg.human_first_moment_kg_m + exo.mass_kg * exo.com_from_knee_m;
+  leg.total_inertia_kg_m2 = leg.human_inertia_kg_m2 + exo.inertia_com_kg_m2 +
+                            exo.mass_kg * exo.com_from_knee_m * exo.com_from_knee_m;
+  return leg;
+}
+
+// ---------------------------------------------------------------------------------------------
+double GaitParams::cycle_duration_s() const noexcept {
+  if (cycle_duration_override_s > 0.0) return cycle_duration_override_s;
+  return reference_cycle_duration_s * std::sqrt(reference_speed_kmh / speed_kmh);
+}
+
+double GaitParams::amplitude_scale() const noexcept {
+  return std::clamp(0.9 + 0.025 * speed_kmh, 0.85, 1.05);
+}
+
+double GaitParams::stance_knee_moment_nm(double phase, double body_mass_kg) const noexcept {
+  auto bump = [phase](double centre, double width) noexcept {
+    double d = phase - centre;  // periodic distance in [-0.5, 0.5)
+    d -= std::floor(d + 0.5);
+    return std::exp(-(d / width) * (d / width));
+  };
+  const double speed_factor = std::clamp(speed_kmh / reference_speed_kmh, 0.0, 1.0);
+  return body_mass_kg * speed_factor *
+         (loading_response_moment_nm_per_kg * bump(0.12, 0.06) -
+          terminal_stance_moment_nm_per_kg * bump(0.45, 0.07));
+}
+
+GaitReference gait_reference(const GaitParams& gait, double time_s) noexcept {
+  GaitReference r;
+  const double period = gait.cycle_duration_s();
+  if (!(period > 0.0) || !finite(period) || !finite(time_s)) return r;
+  double phase = std::fmod(time_s / period, 1.0);
+  if (phase < 0.0) phase += 1.0;
+  const double w = 2.0 * kPi / period;  // rad/s
+  const double scale = gait.amplitude_scale() * kDegToRad;
+  double q = kGaitA0Deg, qd = 0.0, qdd = 0.0;
+  for (std::size_t i = 0; i < kGaitCosDeg.size(); ++i) {
+    const double n = static_cast<double>(i + 1);
+    const double arg = 2.0 * kPi * n * phase;
+    const double c = std::cos(arg), s = std::sin(arg);
+    q += kGaitCosDeg[i] * c + kGaitSinDeg[i] * s;
+    qd += n * w * (-kGaitCosDeg[i] * s + kGaitSinDeg[i] * c);
+    qdd += -(n * w) * (n * w) * (kGaitCosDeg[i] * c + kGaitSinDeg[i] * s);
+  }
+  r.angle_rad = scale * q;
+  r.velocity_rad_s = scale * qd;
+  r.acceleration_rad_s2 = scale * qdd;
+  r.phase = phase;
+  return r;
+}
+
+// ---------------------------------------------------------------------------------------------
+std::vector<std::string> validate(const PlantParams& p) {
+  std::vector<std::string> e;
+  auto pos = [&](double v, const char* name) {
+    append(e, !(finite(v) && v > 0.0),
+           std::string(name) + " must be finite and > 0, got " + num(v));
+  };
+  auto nonneg = [&](double v, const char* name) {
+    append(e, !(finite(v) && v >= 0.0),
+           std::string(name) + " must be finite and >= 0, got " + num(v));
+  };
+  pos(p.subject.body_mass_kg, "subject.body_mass_kg");
+  pos(p.subject.height_m, "subject.height_m");
+  append(e,
+         finite(p.subject.body_mass_kg) &&
+             (p.subject.body_mass_kg < 20.0 || p.subject.body_mass_kg > 250.0),
+         "subject.body_mass_kg outside the plausible adult range 20..250 kg: " +
+             num(p.subject.body_mass_kg));
+  append(
+      e, finite(p.subject.height_m) && (p.subject.height_m < 1.0 || p.subject.height_m > 2.3),
+      "subject.height_m outside the plausible adult range 1.0..2.3 m: " + num(p.subject.height_m));
+  nonneg(p.exo_segment.mass_kg, "exo_segment.mass_kg");
+  nonneg(p.exo_segment.com_from_knee_m, "exo_segment.com_from_knee_m");
+  nonneg(p.exo_segment.inertia_com_kg_m2, "exo_segment.inertia_com_kg_m2");
+
+  append(e, !finite(p.leg.thigh_angle_rad), "leg.thigh_angle_rad must be finite");
+  nonneg(p.leg.joint_damping_nm_s_per_rad, "leg.joint_damping_nm_s_per_rad");
+  append(e,
+         !(finite(p.leg.min_angle_rad) && finite(p.leg.max_angle_rad) &&
+           p.leg.min_angle_rad < p.leg.max_angle_rad),
+         "leg.min_angle_rad must be finite and < leg.max_angle_rad");
+  pos(p.leg.stop_stiffness_nm_per_rad, "leg.stop_stiffness_nm_per_rad");
+  nonneg(p.leg.stop_damping_nm_s_per_rad, "leg.stop_damping_nm_s_per_rad");
+
+  pos(p.sea.spring_stiffness_nm_per_rad, "sea.spring_stiffness_nm_per_rad");
+  pos(p.sea.max_deflection_rad, "sea.max_deflection_rad");
+  pos(p.sea.max_spring_torque_nm, "sea.max_spring_torque_nm");
+  pos(p.sea.deflection_stop_stiffness_nm_per_rad, "sea.deflection_stop_stiffness_nm_per_rad");
+  nonneg(p.sea.deflection_stop_damping_nm_s_per_rad, "sea.deflection_stop_damping_nm_s_per_rad");
+  pos(p.sea.torque_gain_rad_s_per_nm, "sea.torque_gain_rad_s_per_nm");
+  pos(p.sea.velocity_loop_time_constant_s, "sea.velocity_loop_time_constant_s");
+  pos(p.sea.max_motor_velocity_rad_s, "sea.max_motor_velocity_rad_s");
+  pos(p.sea.max_motor_torque_nm, "sea.max_motor_torque_nm");
+  pos(p.sea.rotor_inertia_kg_m2, "sea.rotor_inertia_kg_m2");
+  nonneg(p.sea.rotor_damping_nm_s_per_rad, "sea.rotor_damping_nm_s_per_rad");
+
+  const auto mode = static_cast<uint8_t>(p.wearer.mode);
+  append(e, mode > static_cast<uint8_t>(WearerMode::Hold), "wearer.mode is not a known WearerMode");
+  nonneg(p.wearer.kp_nm_per_rad, "wearer.kp_nm_per_rad");
+  nonneg(p.wearer.kd_nm_s_per_rad, "wearer.kd_nm_s_per_rad");
+  pos(p.wearer.max_torque_nm, "wearer.max_torque_nm");
+  append(e, !finite(p.wearer.constant_torque_nm), "wearer.constant_torque_nm must be finite");
+  append(e,
+         !(finite(p.wearer.hold_angle_rad) && p.wearer.hold_angle_rad >= p.leg.min_angle_rad &&
+           p.wearer.hold_angle_rad <= p.leg.max_angle_rad),
+         "wearer.hold_angle_rad must lie within [leg.min_angle_rad, leg.max_angle_rad]");
+  nonneg(p.wearer.hold_kp_nm_per_rad, "wearer.hold_kp_nm_per_rad");
+  nonneg(p.wearer.hold_kd_nm_s_per_rad, "wearer.hold_kd_nm_s_per_rad");
+
+  append(e, !(finite(p.gait.speed_kmh) && p.gait.speed_kmh > 0.0 && p.gait.speed_kmh <= 8.0),
+         "gait.speed_kmh must be in (0, 8] km/h (walking), got " + num(p.gait.speed_kmh));
+  pos(p.gait.reference_speed_kmh, "gait.reference_speed_kmh");
+  pos(p.gait.reference_cycle_duration_s, "gait.reference_cycle_duration_s");
+  nonneg(p.gait.cycle_duration_override_s, "gait.cycle_duration_override_s");
+  nonneg(p.gait.loading_response_moment_nm_per_kg, "gait.loading_response_moment_nm_per_kg");
+  nonneg(p.gait.terminal_stance_moment_nm_per_kg, "gait.terminal_stance_moment_nm_per_kg");
+
+  for (int c = 0; c < kEmgChannels; ++c) {
+    const double a = p.emg.amplitude_mv[static_cast<std::size_t>(c)];
+    append(e, !(finite(a) && a >= 0.0),
+           "emg.amplitude_mv[" + std::to_string(c) + "] must be finite and >= 0, got " + num(a));
+  }
+  nonneg(p.emg.sensor_noise_mv, "emg.sensor_noise_mv");
+  append(
+      e,
+      !(finite(p.emg.co_contraction) && p.emg.co_contraction >= 0.0 && p.emg.co_contraction < 1.0),
+      "emg.co_contraction must be in [0, 1)");
+
+  const bool dt_ok = finite(p.dt_s) && p.dt_s > 0.0 && p.dt_s <= 0.01;
+  append(e, !dt_ok, "dt_s must be in (0, 0.01] s, got " + num(p.dt_s));
+  append(e, p.substeps < 1 || p.substeps > 1000,
+         "substeps must be in [1, 1000], got " + std::to_string(p.substeps));
+  if (dt_ok) {
+    const double nyquist = 0.5 / p.dt_s;
+    append(e,
+           !(finite(p.emg.band_low_hz) && finite(p.emg.band_high_hz) && p.emg.band_low_hz > 0.0 &&
+             p.emg.band_low_hz < p.emg.band_high_hz && p.emg.band_high_hz < nyquist),
+           "emg band must satisfy 0 < band_low_hz < band_high_hz < fs/2 = " + num(nyquist) + " Hz");
+  }
+
+  // Numerical stability of the sub-step integration (semi-implicit Euler needs omega*h < 2;
+  // keep a wide margin so stop contacts are resolved).
+  if (e.empty()) {
+    const LegModel leg = LegModel::from_subject(p.subject, p.exo_segment);
+    const double h = p.dt_s / p.substeps;
+    const double k_spring =
+        p.sea.spring_stiffness_nm_per_rad + p.sea.deflection_stop_stiffness_nm_per_rad;
+    const double w_spring =
+        std::sqrt(k_spring * (1.0 / leg.total_inertia_kg_m2 + 1.0 / p.sea.rotor_inertia_kg_m2));
+    const double w_stop = std::sqrt(p.leg.stop_stiffness_nm_per_rad / leg.total_inertia_kg_m2);
+    append(e, w_spring * h > 0.5,
+           "sub-step too long for the SEA spring/deflection stop: omega*h = " + num(w_spring * h) +
+               " > 0.5 (increase substeps or lower the stiffness)");
+    append(e, w_stop * h > 0.5,
+           "sub-step too long for the joint stops: omega*h = " + num(w_stop * h) + " > 0.5");
+    append(e, h / p.sea.velocity_loop_time_constant_s > 0.5,
+           "sub-step too long for the velocity loop time constant");
+    const double damp_leg = (p.leg.joint_damping_nm_s_per_rad + p.leg.stop_damping_nm_s_per_rad +
+                             p.sea.deflection_stop_damping_nm_s_per_rad) *
+                            h / leg.total_inertia_kg_m2;
+    const double damp_rotor =
+        (p.sea.rotor_damping_nm_s_per_rad + p.sea.deflection_stop_damping_nm_s_per_rad) * h /
+        p.sea.rotor_inertia_kg_m2;
+    append(e, damp_leg > 0.5 || damp_rotor > 0.5, "sub-step too long for the dampers: b*h/I > 0.5");
+    const double human_kd = std::max(p.wearer.kd_nm_s_per_rad, p.wearer.hold_kd_nm_s_per_rad);
+    const double human_kp = std::max(p.wearer.kp_nm_per_rad, p.wearer.hold_kp_nm_per_rad);
+    append(e,
+           human_kd * p.dt_s / leg.total_inertia_kg_m2 > 0.5 ||
+               std::sqrt(human_kp / leg.total_inertia_kg_m2) * p.dt_s > 0.3,
+           "wearer PD gains too high for the step period dt_s (the wearer acts at 1/dt_s)");
+  }
+  return e;
+}
+
+// ---------------------------------------------------------------------------------------------
+Plant::Plant(const PlantParams& params) : params_(params) {
+  const std::vector<std::string> problems = validate(params);
+  if (!problems.empty()) {
+    std::string msg = "exo::sim::Plant: invalid parameters:";
+    for (const auto& p : problems) msg += "\n  - " + p;
+    throw std::invalid_argument(msg);
+  }
+  leg_ = LegModel::from_subject(params_.subject, params_.exo_segment);
+  const double fs = 1.0 / params_.dt_s;
+  emg_highpass_ = butterworth2(params_.emg.band_low_hz, fs, true);
+  emg_lowpass_ = butterworth2(params_.emg.band_high_hz, fs, false);
+  // Noise gain: sum of the squared impulse response of the band pass (variance of its output for
+  // unit-variance white input); the synthesised EMG is scaled by 1/sqrt(gain) so that its RMS is
+  // amplitude_mv * activation.
+  BiquadState hp{}, lp{};
+  double energy = 0.0;
+  for (int n = 0; n < 20000; ++n) {
+    const double y = biquad(emg_lowpass_, biquad(emg_highpass_, n == 0 ? 1.0 : 0.0, hp), lp);
+    energy += y * y;
+  }
+  emg_noise_gain_ = energy > 0.0 ? 1.0 / std::sqrt(energy) : 1.0;
+}
+
+PlantState Plant::initial_state_at(double knee_angle_rad, double knee_velocity_rad_s) const {
+  PlantState s;
+  s.knee_angle_rad = knee_angle_rad;
+  s.knee_velocity_rad_s = knee_velocity_rad_s;
+  s.motor_angle_rad = knee_angle_rad;
+  s.motor_velocity_rad_s = knee_velocity_rad_s;
+  s.rng.seed(params_.emg.seed);
+  s.normal.reset();
+  return s;
+}
+
+PlantState Plant::initial_state() const {
+  const GaitReference r = gait_reference(params_.gait, 0.0);
+  switch (params_.wearer.mode) {
+    case WearerMode::Gait:
+      return initial_state_at(r.angle_rad, r.velocity_rad_s);
+    case WearerMode::Hold:
+      return initial_state_at(params_.wearer.hold_angle_rad, 0.0);
+    case WearerMode::Passive:
+    case WearerMode::ConstantTorque:
+      break;
+  }
+  return initial_state_at(r.angle_rad, 0.0);
+}
+
+double Plant::gravity_torque_nm(double knee_angle_rad) const noexcept {
+  // Knee row of Chen eq. 17 with the thigh held still (q1 = thigh angle, qd1 = qdd1 = 0): the
+  // gravity term m2 g r_c2 sin(q1 - q2); Karavas eq. 13: (m_sh + m_lseg) g l_com sin(theta).
+  // In our sign convention it acts as a torque of m g l_c sin(thigh - q) in the flexion direction
+  // (thigh vertical: -m g l_c sin(q), pulling the shank back towards hanging straight down).
+  return leg_.total_first_moment_kg_m * kGravity_m_s2 *
+         std::sin(params_.leg.thigh_angle_rad - knee_angle_rad);
+}
+
+double Plant::spring_torque_nm(double deflection_rad) const noexcept {
+  const SeaParams& sea = params_.sea;
+  // Karavas eq. 1: tau_s = K_S * deflection, plus the one-sided stop beyond max deflection.
+  double tau = sea.spring_stiffness_nm_per_rad * deflection_rad;
+  const double excess = std::abs(deflection_rad) - sea.max_deflection_rad;
+  if (excess > 0.0)
+    tau += std::copysign(sea.deflection_stop_stiffness_nm_per_rad * excess, deflection_rad);
+  return tau;
+}
+
+double Plant::mechanical_energy_j(const PlantState& s) const noexcept {
+  const double q = s.knee_angle_rad;
+  const double kinetic =
+      0.5 * leg_.total_inertia_kg_m2 * s.knee_velocity_rad_s * s.knee_velocity_rad_s +
+      0.5 * params_.sea.rotor_inertia_kg_m2 * s.motor_velocity_rad_s * s.motor_velocity_rad_s;
+  // Potential of the generalized gravity torque m g l sin(thigh - q): V = -m g l cos(thigh - q).
+  const double gravity =
+      -leg_.total_first_moment_kg_m * kGravity_m_s2 * std::cos(params_.leg.thigh_angle_rad - q);
+  const double delta = s.motor_angle_rad - q;
+  double elastic = 0.5 * params_.sea.spring_stiffness_nm_per_rad * delta * delta;
+  const double excess = std::abs(delta) - params_.sea.max_deflection_rad;
+  if (excess > 0.0)
+    elastic += 0.5 * params_.sea.deflection_stop_stiffness_nm_per_rad * excess * excess;
+  const double pen_ext = params_.leg.min_angle_rad - q;
+  const double pen_flex = q - params_.leg.max_angle_rad;
+  if (pen_ext > 0.0) elastic += 0.5 * params_.leg.stop_stiffness_nm_per_rad * pen_ext * pen_ext;
+  if (pen_flex > 0.0) elastic += 0.5 * params_.leg.stop_stiffness_nm_per_rad * pen_flex * pen_flex;
+  return kinetic + gravity + elastic;
+}
+
+// ---------------------------------------------------------------------------------------------
+PlantOutput Plant::step(const PlantInput& input, PlantState& s) const noexcept {
+  const PlantParams& p = params_;
+  const SeaParams& sea = p.sea;
+  const LegParams& lp = p.leg;
+  const WearerParams& wp = p.wearer;
+  PlantOutput out;
+
+  // 1. Input sanitising: a non-finite reference or an unknown mode is treated as torque off.
+  MotorMode mode = input.mode;
+  double torque_ref = input.torque_ref_nm;
+  if (!finite(torque_ref) || (mode != MotorMode::Off && mode != MotorMode::Torque)) {
+    out.input_rejected = true;
+    mode = MotorMode::Off;
+    torque_ref = 0.0;
+  }
+  // Elastic torque limit (Karavas Table I, 80 Nm): the drive never asks for more.
+  if (std::abs(torque_ref) > sea.max_spring_torque_nm) {
+    out.torque_limited = true;
+    torque_ref = std::clamp(torque_ref, -sea.max_spring_torque_nm, sea.max_spring_torque_nm);
+  }
+
+  // 2. The wearer (acts once per step, zero-order hold).
+  const double t0 = s.time_s(p.dt_s);
+  const double q0 = s.knee_angle_rad, qd0 = s.knee_velocity_rad_s;
+  double tau_ff = 0.0, tau_human = 0.0, tau_external = 0.0;
+  // Wearer's internal model: own shank + foot only, NOT the exoskeleton (Chen eq. 17 knee row
+  // with the thigh still): tau = I_h qdd + b qd - m_h g l_h sin(thigh - q).
+  auto human_inverse_dynamics = [&](double q, double qd, double qdd) noexcept {
+    return leg_.human_inertia_kg_m2 * qdd + lp.joint_damping_nm_s_per_rad * qd -
+           leg_.human_first_moment_kg_m * kGravity_m_s2 * std::sin(lp.thigh_angle_rad - q);
+  };
+  switch (wp.mode) {
+    case WearerMode::Gait: {
+      const GaitReference r = gait_reference(p.gait, t0);
+      // Stance load (GaitParams::stance_knee_moment_nm), known to the wearer.
+      tau_external = p.gait.stance_knee_moment_nm(r.phase, p.subject.body_mass_kg);
+      tau_ff = human_inverse_dynamics(r.angle_rad, r.velocity_rad_s, r.acceleration_rad_s2) -
+               tau_external;
+      tau_human = tau_ff + wp.kp_nm_per_rad * (r.angle_rad - q0) +
+                  wp.kd_nm_s_per_rad * (r.velocity_rad_s - qd0);
+      break;
+    }
+    case WearerMode::Hold:
+      tau_ff = human_inverse_dynamics(wp.hold_angle_rad, 0.0, 0.0);
+      tau_human =
+          tau_ff + wp.hold_kp_nm_per_rad * (wp.hold_angle_rad - q0) - wp.hold_kd_nm_s_per_rad * qd0;
+      break;
+    case WearerMode::ConstantTorque:
+      tau_human = wp.constant_torque_nm;
+      break;
+    case WearerMode::Passive:
+      break;
+  }
+  if (!finite(tau_human)) tau_human = 0.0;
+  if (std::abs(tau_human) > wp.max_torque_nm) {
+    out.human_torque_saturated = true;
+    tau_human = std::clamp(tau_human, -wp.max_torque_nm, wp.max_torque_nm);
+  }
+
+  // Reference deflection: inverse of the static spring characteristic (linear, then the stop).
+  double delta_ref = torque_ref / sea.spring_stiffness_nm_per_rad;
+  {
+    const double tau_at_limit = sea.spring_stiffness_nm_per_rad * sea.max_deflection_rad;
+    if (std::abs(torque_ref) > tau_at_limit) {
+      delta_ref = std::copysign(
+          sea.max_deflection_rad +
+              (std::abs(torque_ref) - tau_at_limit) /
+                  (sea.spring_stiffness_nm_per_rad + sea.deflection_stop_stiffness_nm_per_rad),
+          torque_ref);
+    }
+  }
+
+  // 3. Sub-stepped mechanics, semi-implicit Euler.
+  const double h = p.dt_s / static_cast<double>(p.substeps);
+  const double inv_inertia = 1.0 / leg_.total_inertia_kg_m2;
+  const double inv_rotor = 1.0 / sea.rotor_inertia_kg_m2;
+  double q = q0, qd = qd0, phi = s.motor_angle_rad, phid = s.motor_velocity_rad_s;
+  double tau_s = 0.0, tau_m = 0.0;
+  bool on_ext = false, on_flex = false, defl_limited = false;
+  for (int i = 0; i < p.substeps; ++i) {
+    // SEA spring (Karavas eq. 1), with a one-sided stiff stop at max deflection (Table I, 11 deg).
+    const double delta = phi - q;
+    const double delta_rate = phid - qd;
+    tau_s = sea.spring_stiffness_nm_per_rad * delta;
+    const double excess = std::abs(delta) - sea.max_deflection_rad;
+    if (excess > 0.0) {
+      defl_limited = true;
+      const double sgn = delta > 0.0 ? 1.0 : -1.0;
+      tau_s += sgn * stop_torque(excess, sgn * delta_rate, sea.deflection_stop_stiffness_nm_per_rad,
+                                 sea.deflection_stop_damping_nm_s_per_rad);
+    }
+    // Joint stops (Chen Sec. II-A), one-sided spring-dampers.
+    double tau_stop = 0.0;
+    if (q < lp.min_angle_rad) {
+      on_ext = true;
+      tau_stop += stop_torque(lp.min_angle_rad - q, -qd, lp.stop_stiffness_nm_per_rad,
+                              lp.stop_damping_nm_s_per_rad);
+    }
+    if (q > lp.max_angle_rad) {
+      on_flex = true;
+      tau_stop -= stop_torque(q - lp.max_angle_rad, qd, lp.stop_stiffness_nm_per_rad,
+                              lp.stop_damping_nm_s_per_rad);
+    }
+    // Leg: I qdd + b qd - m g l_c sin(thigh - q) = tau_human + tau_exo (+ stops + stance load)
+    // (Chen eq. 17 knee row, thigh still; Karavas eq. 13 plus inertia and damping).
+    const double tau_gravity =
+        leg_.total_first_moment_kg_m * kGravity_m_s2 * std::sin(lp.thigh_angle_rad - q);
+    const double qdd = (tau_human + tau_s + tau_stop + tau_gravity + tau_external -
+                        lp.joint_damping_nm_s_per_rad * qd) *
+                       inv_inertia;
+
+    // Motor (joint side). Torque mode: velocity command with joint-velocity feed-forward
+    // (Vantilt eq. 13: theta_ff = S qd + K^-1(alpha) dtau/dt) and a proportional correction of the
+    // deflection error, the reference deflection being the inverse spring characteristic of the
+    // torque reference (Vantilt eqs. 7-9): omega_cmd = qd + k_t K_S (delta_ref - delta). In the
+    // linear range of the spring this is exactly omega_cmd = qd + k_t (tau_ref - tau_s); on the
+    // deflection stop it keeps the loop gain (and the approach speed) of the linear range instead
+    // of multiplying it by the stop stiffness. The first-order velocity loop is realised by the
+    // current loop as J dphid/dt = J (omega_cmd - phid) / T_v (+ damping and spring reaction),
+    // within the motor torque limit. Off: torque off, the rotor is a reflected inertia with damping
+    // driven only by the spring.
+    tau_m = 0.0;
+    if (mode == MotorMode::Torque) {
+      double omega_cmd =
+          qd + sea.torque_gain_rad_s_per_nm * sea.spring_stiffness_nm_per_rad * (delta_ref - delta);
+      if (std::abs(omega_cmd) > sea.max_motor_velocity_rad_s) {
+        out.motor_velocity_limited = true;
+        omega_cmd =
+            std::clamp(omega_cmd, -sea.max_motor_velocity_rad_s, sea.max_motor_velocity_rad_s);
+      }
+      tau_m = sea.rotor_inertia_kg_m2 * (omega_cmd - phid) / sea.velocity_loop_time_constant_s +
+              sea.rotor_damping_nm_s_per_rad * phid + tau_s;
+      if (std::abs(tau_m) > sea.max_motor_torque_nm) {
+        out.motor_torque_limited = true;
+        tau_m = std::clamp(tau_m, -sea.max_motor_torque_nm, sea.max_motor_torque_nm);
+      }
+    }
+    const double phidd = (tau_m - sea.rotor_damping_nm_s_per_rad * phid - tau_s) * inv_rotor;
+
+    qd += h * qdd;
+    phid += h * phidd;
+    q += h * qd;
+    phi += h * phid;
+  }
+
+  // 4. Commit (guard against a numerical fault: keep the previous state).
+  if (!(finite(q) && finite(qd) && finite(phi) && finite(phid))) {
+    out.status = StepStatus::NumericalFault;
+    q = s.knee_angle_rad;
+    qd = s.knee_velocity_rad_s;
+    phi = s.motor_angle_rad;
+    phid = s.motor_velocity_rad_s;
+  } else {
+    s.knee_angle_rad = q;
+    s.knee_velocity_rad_s = qd;
+    s.motor_angle_rad = phi;
+    s.motor_velocity_rad_s = phid;
+  }
+  s.step_count += 1;
+  const double t1 = s.time_s(p.dt_s);
+
+  // 5. Sensors at the end of the step.
+  out.time_s = t1;
+  out.knee_angle_rad = q;
+  out.knee_velocity_rad_s = qd;
+  out.motor_angle_rad = phi;
+  out.motor_velocity_rad_s = phid;
+  out.spring_deflection_rad = phi - q;
+  {
+    // Spring torque at the end state (with the deflection-stop damper, as it acts on the leg).
+    const double delta = phi - q;
+    double ts = sea.spring_stiffness_nm_per_rad * delta;
+    const double excess = std::abs(delta) - sea.max_deflection_rad;
+    if (excess > 0.0) {
+      defl_limited = true;
+      const double sgn = delta > 0.0 ? 1.0 : -1.0;
+      ts += sgn * stop_torque(excess, sgn * (phid - qd), sea.deflection_stop_stiffness_nm_per_rad,
+                              sea.deflection_stop_damping_nm_s_per_rad);
+    }
+    tau_s = ts;
+  }
+  out.spring_torque_nm = tau_s;
+  out.motor_torque_nm = tau_m;
+  out.human_torque_nm = tau_human;
+  out.feedforward_human_torque_nm = tau_ff;
+  out.external_torque_nm = tau_external;
+  out.on_extension_stop = on_ext || q < lp.min_angle_rad;
+  out.on_flexion_stop = on_flex || q > lp.max_angle_rad;
+  out.deflection_limited = defl_limited;
+  if (std::abs(tau_s) > sea.max_spring_torque_nm) out.torque_limited = true;
+  switch (wp.mode) {
+    case WearerMode::Gait: {
+      const GaitReference r = gait_reference(p.gait, t1);
+      out.desired_knee_angle_rad = r.angle_rad;
+      out.desired_knee_velocity_rad_s = r.velocity_rad_s;
+      out.gait_phase = r.phase;
+      break;
+    }
+    case WearerMode::Hold:
+      out.desired_knee_angle_rad = wp.hold_angle_rad;
+      break;
+    case WearerMode::Passive:
+    case WearerMode::ConstantTorque:
+      out.desired_knee_angle_rad = q;  // no intended motion
+      break;
+  }
+  if (out.input_rejected) out.status = StepStatus::InputRejected;
+
+  // 6. Muscle activations from the human torque demand (positive = flexion):
+  //    extensors VM, VL from -tau_human > 0; flexors BF, ST from tau_human > 0; plus baseline.
+  const double base = p.emg.co_contraction;
+  const double extension_demand = std::max(0.0, -tau_human) / wp.max_torque_nm;
+  const double flexion_demand = std::max(0.0, tau_human) / wp.max_torque_nm;
+  const double a_ext = std::clamp(base + (1.0 - base) * extension_demand, 0.0, 1.0);
+  const double a_flex = std::clamp(base + (1.0 - base) * flexion_demand, 0.0, 1.0);
+  out.activation = {a_ext, a_ext, a_flex, a_flex};
+
+  // 7. Raw EMG: unit-RMS band-limited Gaussian noise (2nd-order Butterworth high pass at
+  //    band_low_hz then low pass at band_high_hz, fs = 1/dt) times amplitude * activation, plus
+  //    white sensor noise. Deterministic given emg.seed (RNG in the state).
+  for (std::size_t c = 0; c < static_cast<std::size_t>(kEmgChannels); ++c) {
+    const double w = s.normal(s.rng);
+    const double band =
+        biquad(emg_lowpass_, biquad(emg_highpass_, w, s.emg_filter[c][0]), s.emg_filter[c][1]);
+    const double sensor = s.normal(s.rng);
+    const double v = p.emg.amplitude_mv[c] * out.activation[c] * band * emg_noise_gain_ +
+                     p.emg.sensor_noise_mv * sensor;
+    out.emg_raw_mv[c] = static_cast<float>(v);
+  }
+  return out;
+}
+
+}  // namespace exo::sim

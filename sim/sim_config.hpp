@@ -1,0 +1,30 @@
+// exo-sim's parameters (`-p key=value` from the manifest) turned into the plant's and the device
+// node's configuration, every error in words.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "exo/device/device_node.hpp"
+#include "exo/sim/plant.hpp"
+
+namespace exo::simcfg {
+
+enum class FaultKind { None, NanAngle, InfVelocity, AngleOutOfRange, NanEmg };
+
+struct FaultInjection {
+  FaultKind kind = FaultKind::None;
+  uint64_t cycle = 0;  // plant step at which one sample is corrupted (0 = never)
+};
+
+struct SimConfig {
+  sim::PlantParams plant;
+  device::DeviceNodeOptions node;
+  FaultInjection fault;
+};
+
+std::optional<SimConfig> from_params(const std::vector<std::string>& params,
+                                     std::vector<std::string>& errors);
+
+}  // namespace exo::simcfg

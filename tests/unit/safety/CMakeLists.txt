@@ -1,0 +1,17 @@
+# Safety supervisor library tests: one executable a feature.
+exo_add_unit_test(safety_escalation_test SOURCES escalation_test.cpp LIBS exo_safety)
+exo_add_unit_test(safety_deadline_miss_test SOURCES deadline_miss_test.cpp LIBS exo_safety)
+exo_add_unit_test(safety_stream_stats_test SOURCES stream_stats_test.cpp LIBS exo_safety)
+exo_add_unit_test(safety_liveliness_test SOURCES liveliness_test.cpp LIBS exo_safety)
+exo_add_unit_test(safety_startup_timeout_test SOURCES startup_timeout_test.cpp LIBS exo_safety)
+exo_add_unit_test(safety_heartbeat_test SOURCES heartbeat_test.cpp LIBS exo_safety)
+exo_add_unit_test(safety_joint_limits_test SOURCES joint_limits_test.cpp LIBS exo_safety)
+exo_add_unit_test(safety_non_finite_test SOURCES non_finite_test.cpp LIBS exo_safety)
+exo_add_unit_test(safety_estimate_validity_test SOURCES estimate_validity_test.cpp LIBS exo_safety)
+exo_add_unit_test(safety_command_sanity_test SOURCES command_sanity_test.cpp LIBS exo_safety)
+exo_add_unit_test(safety_latch_reset_test SOURCES latch_reset_test.cpp LIBS exo_safety)
+exo_add_unit_test(safety_events_test SOURCES events_test.cpp LIBS exo_safety)
+exo_add_unit_test(safety_policy_yaml_test SOURCES policy_yaml_test.cpp LIBS exo_safety)
+target_compile_definitions(safety_policy_yaml_test PRIVATE
+  EXO_SAFETY_POLICY_FILE="${CMAKE_CURRENT_SOURCE_DIR}/../../../deploy/safety-policy.yaml")
+exo_add_unit_test(safety_no_allocation_test SOURCES no_allocation_test.cpp LIBS exo_safety)

@@ -1,0 +1,11 @@
+# Unit tests of exo_sim_model (sim/model): one executable per feature.
+exo_add_unit_test(exo_sim_anthropometrics_test SOURCES anthropometrics_test.cpp LIBS exo_sim_model)
+exo_add_unit_test(exo_sim_leg_energy_test SOURCES leg_energy_test.cpp LIBS exo_sim_model)
+exo_add_unit_test(exo_sim_gravity_steady_state_test SOURCES gravity_steady_state_test.cpp LIBS exo_sim_model)
+exo_add_unit_test(exo_sim_sea_steady_state_test SOURCES sea_steady_state_test.cpp LIBS exo_sim_model)
+exo_add_unit_test(exo_sim_motor_off_test SOURCES motor_off_test.cpp LIBS exo_sim_model)
+exo_add_unit_test(exo_sim_joint_stops_test SOURCES joint_stops_test.cpp LIBS exo_sim_model)
+exo_add_unit_test(exo_sim_gait_tracking_test SOURCES gait_tracking_test.cpp LIBS exo_sim_model)
+exo_add_unit_test(exo_sim_emg_synthesis_test SOURCES emg_synthesis_test.cpp LIBS exo_sim_model)
+exo_add_unit_test(exo_sim_step_allocation_test SOURCES step_allocation_test.cpp LIBS exo_sim_model)
+exo_add_unit_test(exo_sim_input_validation_test SOURCES input_validation_test.cpp LIBS exo_sim_model)
