@@ -405,13 +405,14 @@ void print_summary(const nlohmann::json& r, std::ostream& out) {
   out << "CPU:         " << r.value("cpu_percent_of_one_core", 0.0) << " % of one core, all services\n";
   out << "deadlines:   ";
   bool any = false;
-  for (const auto& [t, n] : r.value("deadline_misses", nlohmann::json::object()).items()) {
+  const nlohmann::json misses = r.value("deadline_misses", nlohmann::json::object());
+  for (const auto& [t, n] : misses.items()) {
     if (n.get<uint64_t>() == 0) continue;
     out << (any ? ", " : "") << t << " " << n.get<uint64_t>() << " missed";
     any = true;
   }
   out << (any ? "" : "no deadline missed") << " (all readers)\n";
-  const auto& ev = r.value("safety_events", nlohmann::json::array());
+  const nlohmann::json ev = r.value("safety_events", nlohmann::json::array());
   out << "safety:      " << ev.size() << " event(s)\n";
   for (const auto& e : ev)
     out << "  " << std::setw(7) << e.value("time_s", 0.0) << " s  " << std::setw(15) << std::left << e.value("level", "")
@@ -426,7 +427,8 @@ void print_summary(const nlohmann::json& r, std::ostream& out) {
           << "  " << e.value("trips", "") << "\n";
   }
   out << "services:\n";
-  for (const auto& s : r.value("services", nlohmann::json::array()))
+  const nlohmann::json services = r.value("services", nlohmann::json::array());
+  for (const auto& s : services)
     out << "  " << std::setw(20) << std::left << s.value("name", "") << std::right << " " << std::setw(8)
         << s.value("vendor", "") << "  pid " << std::setw(7) << s.value("pid", 0) << "  exit " << s.value("exit_code", 0)
         << (s.value("restarts", 0) ? "  restarts " + std::to_string(s.value("restarts", 0)) : "") << "\n";

@@ -31,7 +31,10 @@ dds_qos_t* make_qos(const TopicQos& q) {
 std::string config_xml(const DiscoveryConfig& d) {
   std::string xml = "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"";
   xml += d.interface_name;
-  xml += "\"/></Interfaces></General><Discovery><ParticipantIndex>auto</ParticipantIndex>";
+  xml += "\"/></Interfaces>";
+  // Loopback has no multicast here: say so, instead of Cyclone warning about it at every start.
+  if (d.interface_name == "lo") xml += "<AllowMulticast>false</AllowMulticast>";
+  xml += "</General><Discovery><ParticipantIndex>auto</ParticipantIndex>";
   xml += "<MaxAutoParticipantIndex>" + std::to_string(d.max_participants_per_host) +
          "</MaxAutoParticipantIndex><Peers>";
   for (const auto& p : d.peers) xml += "<Peer address=\"" + p + "\"/>";
@@ -61,7 +64,7 @@ class CycloneReader final : public RawReader {
  public:
   CycloneReader(dds_entity_t participant, dds_entity_t topic_entity, std::string topic,
                 const dds_topic_descriptor_t& type, const TopicQos& qos, ReaderCallbacks cb)
-      : topic_(std::move(topic)), cb_(std::move(cb)), cycle_monitor_(qos.cycle_monitor) {
+      : RawReader(topic), topic_(std::move(topic)), cb_(std::move(cb)), cycle_monitor_(qos.cycle_monitor) {
     monitor_.configure(qos.period_ns, qos.deadline_ns);
     // Sized once: take() decodes into this buffer, so a sample never allocates here.
     buffer_.assign(type.m_size + 16, std::byte{0});
@@ -85,7 +88,6 @@ class CycloneReader final : public RawReader {
     if (dds_get_subscription_matched_status(r_, &st) < 0) return 0;
     return static_cast<int32_t>(st.current_count);
   }
-  const std::string& topic() const override { return topic_; }
 
  private:
   static void on_data(dds_entity_t reader, void* arg) {

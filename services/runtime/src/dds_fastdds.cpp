@@ -226,7 +226,6 @@ class FastReader final : public RawReader, public fdds::DataReaderListener {
     r_->get_subscription_matched_status(st);
     return st.current_count;
   }
-  const std::string& topic() const override { return topic_; }
 
   // Called by the participant's watchdog thread for readers without a native deadline.
   void check_deadline(int64_t now_ns) {
@@ -390,7 +389,7 @@ class FastParticipant final : public Participant {
 FastReader::FastReader(FastParticipant& owner, fdds::Subscriber* sub, fdds::Topic* topic,
                        const std::string& name, const dds_topic_descriptor_t& type,
                        const TopicQos& qos, ReaderCallbacks cb)
-    : owner_(owner), sub_(sub), topic_(name), cb_(std::move(cb)), cycle_monitor_(qos.cycle_monitor) {
+    : RawReader(name), owner_(owner), sub_(sub), topic_(name), cb_(std::move(cb)), cycle_monitor_(qos.cycle_monitor) {
   monitor_.configure(qos.period_ns, qos.deadline_ns);
   buffer_.assign(type.m_size + 16, std::byte{0});
   fdds::DataReaderQos rq = fdds::DATAREADER_QOS_DEFAULT;

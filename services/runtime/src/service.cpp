@@ -202,9 +202,9 @@ void Service::heartbeat_loop() {
     s.compute_p50_us = stats_.compute.quantile_us(0.5);
     s.compute_max_us = static_cast<double>(stats_.compute.max_ns()) / 1000.0;
     uint64_t misses = 0, gaps = 0;
-    for (const RawReader* r : readers_) {
-      misses += r->deadline_misses();
-      gaps += r->monitor().sequence_gaps();
+    for (const auto& r : readers_) {
+      misses += r->deadline_misses.load(std::memory_order_relaxed);
+      gaps += r->monitor.sequence_gaps();
     }
     s.deadline_misses = misses;
     s.sequence_gaps = gaps;
@@ -304,10 +304,10 @@ std::string Service::apply_realtime() {
 
 nlohmann::json Service::reader_stats() const {
   nlohmann::json j = nlohmann::json::object();
-  for (const RawReader* r : readers_) {
-    const CycleMonitor& m = r->monitor();
-    j[r->topic()] = {{"samples", m.samples()},
-                     {"deadline_misses", r->deadline_misses()},
+  for (const auto& r : readers_) {
+    const CycleMonitor& m = r->monitor;
+    j[r->topic] = {{"samples", m.samples()},
+                     {"deadline_misses", r->deadline_misses.load()},
                      {"sequence_gaps", m.sequence_gaps()},
                      {"late_arrivals", m.late_arrivals()},
                      {"max_gap_us", static_cast<double>(m.max_gap_ns()) / 1000.0}};

@@ -65,19 +65,32 @@ struct ReaderCallbacks {
   std::function<void(int32_t matched_writers)> on_matched;
 };
 
+// What a reader measures. Shared, so that a service can report it after the reader is gone.
+struct ReaderTelemetry {
+  std::string topic;
+  CycleMonitor monitor;
+  std::atomic<uint64_t> deadline_misses{0};
+  std::atomic<int32_t> alive_writers{0};
+};
+
 class RawReader {
  public:
   virtual ~RawReader() = default;
   virtual int32_t matched_writers() const = 0;
-  virtual const std::string& topic() const = 0;
-  const CycleMonitor& monitor() const { return monitor_; }
-  uint64_t deadline_misses() const { return deadline_misses_.load(std::memory_order_relaxed); }
-  int32_t alive_writers() const { return alive_writers_.load(std::memory_order_relaxed); }
+  const std::string& topic() const { return telemetry_->topic; }
+  const CycleMonitor& monitor() const { return telemetry_->monitor; }
+  uint64_t deadline_misses() const { return telemetry_->deadline_misses.load(std::memory_order_relaxed); }
+  int32_t alive_writers() const { return telemetry_->alive_writers.load(std::memory_order_relaxed); }
+  std::shared_ptr<const ReaderTelemetry> telemetry() const { return telemetry_; }
 
  protected:
-  CycleMonitor monitor_;
-  std::atomic<uint64_t> deadline_misses_{0};
-  std::atomic<int32_t> alive_writers_{0};
+  explicit RawReader(const std::string& topic) : telemetry_(std::make_shared<ReaderTelemetry>()) {
+    telemetry_->topic = topic;
+  }
+  std::shared_ptr<ReaderTelemetry> telemetry_;
+  CycleMonitor& monitor_ = telemetry_->monitor;
+  std::atomic<uint64_t>& deadline_misses_ = telemetry_->deadline_misses;
+  std::atomic<int32_t>& alive_writers_ = telemetry_->alive_writers;
 };
 
 class RawWriter {

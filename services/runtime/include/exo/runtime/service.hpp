@@ -98,7 +98,7 @@ class Service {
                    ReaderCallbacks events = {}, bool required = true) {
     const TopicProfile& tp = checked_topic(topic, MessageType<T>::descriptor());
     Reader<T> r = make_reader<T>(*participant_, topic, tp.qos, std::move(cb), std::move(events));
-    readers_.push_back(&r.raw());
+    readers_.push_back(r.raw().telemetry());
     if (required) required_readers_.push_back(&r.raw());
     return r;
   }
@@ -143,7 +143,7 @@ class Service {
   mutable std::mutex mu_;  // heartbeat bookkeeping only: never taken on the 1 kHz path
   std::string detail_;
   std::map<std::string, PeerInfo> peers_;
-  std::vector<RawReader*> readers_;
+  std::vector<std::shared_ptr<const ReaderTelemetry>> readers_;
   std::vector<RawReader*> required_readers_;
   std::vector<RawWriter*> required_writers_;
   Writer<exo_ServiceStatus> status_writer_;
