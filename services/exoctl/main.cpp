@@ -80,6 +80,8 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   bool quiet = false;
   run->add_flag("--quiet", quiet, "no progress lines");
+  std::vector<std::string> overrides;
+  run->add_option("--set", overrides, "override a service parameter: SERVICE.KEY=VALUE (repeatable)");
 
   auto* check = app.add_subcommand("check", "validate a manifest and every service's configuration, start nothing");
   std::string check_path;
@@ -125,20 +127,22 @@ int main(int argc, char** argv) {
     if (*run || *check) {
       std::vector<std::string> errors;
       const auto m = exo::ctl::load_manifest(*run ? manifest_path : check_path, errors);
-      if (!m) {
+      std::optional<exo::ctl::Manifest> mm = m;
+      if (mm && !exo::ctl::apply_overrides(*mm, overrides, errors)) mm.reset();
+      if (!mm) {
         for (const auto& e : errors) std::cerr << e << "\n";
         std::cerr << "exoctl: manifest refused, nothing started\n";
         return 2;
       }
       if (*check) {
         std::vector<const exo::ctl::ServiceSpec*> all;
-        for (const auto& s : m->services) all.push_back(&s);
-        const int bad = exo::ctl::check_services(*m, all, run_opt);
-        std::cout << check_path << ": " << (bad ? "refused" : "ok") << " (" << m->services.size() << " services)\n";
+        for (const auto& s : mm->services) all.push_back(&s);
+        const int bad = exo::ctl::check_services(*mm, all, run_opt);
+        std::cout << check_path << ": " << (bad ? "refused" : "ok") << " (" << mm->services.size() << " services)\n";
         return bad ? 2 : 0;
       }
       run_opt.progress = !quiet;
-      return exo::ctl::run_manifest(*m, run_opt);
+      return exo::ctl::run_manifest(*mm, run_opt);
     }
     Client client(co);
     if (*status) {

@@ -195,4 +195,28 @@ std::optional<Manifest> parse_manifest(const std::string& text, const std::strin
   return m;
 }
 
+bool apply_overrides(Manifest& m, const std::vector<std::string>& overrides, std::vector<std::string>& errors) {
+  bool ok = true;
+  for (const auto& o : overrides) {
+    const auto dot = o.find('.');
+    const auto eq = o.find('=');
+    if (dot == std::string::npos || eq == std::string::npos || dot > eq || dot == 0 || eq == dot + 1) {
+      errors.push_back("--set '" + o + "': expected SERVICE.KEY=VALUE");
+      ok = false;
+      continue;
+    }
+    const std::string name = o.substr(0, dot), key = o.substr(dot + 1, eq - dot - 1), value = o.substr(eq + 1);
+    auto it = std::find_if(m.services.begin(), m.services.end(), [&](const ServiceSpec& s) { return s.name == name; });
+    if (it == m.services.end()) {
+      errors.push_back("--set '" + o + "': no service '" + name + "' in " + m.path);
+      ok = false;
+      continue;
+    }
+    auto p = std::find_if(it->params.begin(), it->params.end(), [&](const auto& kv) { return kv.first == key; });
+    if (p != it->params.end()) p->second = value;
+    else it->params.emplace_back(key, value);
+  }
+  return ok;
+}
+
 }  // namespace exo::ctl

@@ -45,4 +45,8 @@ std::optional<Manifest> load_manifest(const std::string& path, std::vector<std::
 std::optional<Manifest> parse_manifest(const std::string& text, const std::string& path,
                                        std::vector<std::string>& errors);
 
+// Applies SERVICE.KEY=VALUE overrides (exoctl run --set) to the services' parameters.
+bool apply_overrides(Manifest& manifest, const std::vector<std::string>& overrides,
+                     std::vector<std::string>& errors);
+
 }  // namespace exo::ctl

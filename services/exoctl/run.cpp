@@ -185,7 +185,9 @@ int run_manifest(const Manifest& m, const RunOptions& o) {
     c.pid = spawn(c.argv);
     c.pids.push_back(c.pid);
     c.running = true;
+    std::cout << "exoctl: started " << c.spec->name << " (" << c.spec->dds << ", pid " << c.pid << ")\n";
   }
+  std::cout << std::flush;
 
   // The duration counts from the moment every service is active (the loop is running).
   int64_t active_ns = 0;
@@ -356,17 +358,19 @@ int run_manifest(const Manifest& m, const RunOptions& o) {
     report["commands_applied"] = 0;
   }
   report["cpu_percent_of_one_core"] = wall_s > 0 ? 100.0 * cpu_s / wall_s : 0.0;
+  // Event times count from the start of the loop (as the device's watchdog transitions do).
+  const int64_t t0_rt_ns = device.is_null() ? launch_rt_ns : device.value("loop_start_realtime_ns", launch_rt_ns);
+  const int64_t stop_rt_ns = launch_rt_ns + (stop_requested_ns - launch_ns);
   nlohmann::json events = nlohmann::json::array(), shutdown_events = nlohmann::json::array();
   for (const auto& e : client.events()) {
-    nlohmann::json j = {{"time_s", static_cast<double>(e.event.stamp_ns - launch_rt_ns) * 1e-9},
+    nlohmann::json j = {{"time_s", static_cast<double>(e.event.stamp_ns - t0_rt_ns) * 1e-9},
                         {"level", level_name(e.event.to_level)},
                         {"from", level_name(e.event.from_level)},
                         {"cause", e.event.cause},
                         {"source", e.event.source},
                         {"detail", e.event.detail}};
     // Events after the stop was requested come from the stop itself (streams ending).
-    const double stop_rel_s = static_cast<double>(stop_requested_ns - launch_ns) * 1e-9;
-    (j["time_s"].get<double>() <= stop_rel_s ? events : shutdown_events).push_back(j);
+    (e.event.stamp_ns <= stop_rt_ns ? events : shutdown_events).push_back(j);
   }
   report["safety_events"] = events;
   report["shutdown_safety_events"] = shutdown_events;

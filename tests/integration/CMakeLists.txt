@@ -1,1 +1,28 @@
-# integration tests
+# Integration tests: real service processes over real DDS on loopback, started through exoctl.
+# Each test has its own DDS domain id (argument 3) and temporary directory. Tests that run the
+# 1 kHz stack hold the rt_stack resource lock: two stacks on two cores would make both miss.
+find_program(EXO_PYTHON /usr/bin/python3 python3 REQUIRED)
+set(harness_dir ${CMAKE_CURRENT_SOURCE_DIR})
+
+function(exo_add_integration_test name script domain)
+  cmake_parse_arguments(T "STACK" "TIMEOUT" "ARGS" ${ARGN})
+  add_test(NAME ${name}
+           COMMAND ${EXO_PYTHON} ${harness_dir}/${script} ${PROJECT_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR} ${domain} ${T_ARGS})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 120)
+  endif()
+  set_tests_properties(${name} PROPERTIES LABELS integration TIMEOUT ${T_TIMEOUT}
+                       ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+  if(T_STACK)
+    set_tests_properties(${name} PROPERTIES RESOURCE_LOCK rt_stack)
+  endif()
+endfunction()
+
+exo_add_integration_test(it_loop_cyclone loop_test.py 41 STACK ARGS sim-knee.yaml)
+exo_add_integration_test(it_loop_mixed loop_test.py 42 STACK ARGS sim-knee-mixed.yaml)
+exo_add_integration_test(it_kill_controller kill_controller_test.py 43 STACK)
+exo_add_integration_test(it_sigstop_sim sigstop_sim_test.py 44 STACK)
+exo_add_integration_test(it_nan_angle bad_sample_test.py 45 STACK ARGS nan-angle)
+exo_add_integration_test(it_inf_velocity bad_sample_test.py 46 STACK ARGS inf-velocity)
+exo_add_integration_test(it_angle_out_of_range bad_sample_test.py 47 STACK ARGS angle-out-of-range)
+exo_add_integration_test(it_bad_config bad_config_test.py 48)

@@ -86,6 +86,7 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
   uint64_t lockstep_timeouts = 0;
 
   const int64_t start = rt::mono_ns();
+  const int64_t start_realtime = rt::realtime_ns();
   int64_t next = start;
   const int64_t end = opt.duration_s > 0 ? start + static_cast<int64_t>(opt.duration_s * 1e9) : INT64_MAX;
   for (uint64_t k = 1; !rt::Service::stop_requested(); ++k) {
@@ -173,6 +174,7 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
   }
   const uint64_t cycles = svc.stats().cycles.load();
   return {{"device", {{"duration_s", duration_s},
+                      {"loop_start_realtime_ns", start_realtime},
                       {"cycles", cycles},
                       {"mode", opt.lockstep ? "lockstep" : "realtime"},
                       {"commands_applied", commands_applied},

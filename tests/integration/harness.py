@@ -1,0 +1,106 @@
+"""Shared pieces of the integration tests: real service processes over real DDS on loopback.
+
+Every test passes its own DDS domain id and works in its own temporary directory, so tests, a
+user's running stack and parallel ctest jobs never cross-talk.
+"""
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+
+class Failure(Exception):
+    pass
+
+
+def check(cond, what):
+    if not cond:
+        raise Failure(what)
+    print(f"  ok: {what}", flush=True)
+
+
+class Stack:
+    """`exoctl run` in the background, its output collected line by line."""
+
+    def __init__(self, bin_dir, manifest, domain, duration, sets=(), extra=()):
+        self.bin_dir = bin_dir
+        self.domain = domain
+        self.tmp = tempfile.mkdtemp(prefix=f"exo-it-{domain}-")
+        self.report_path = os.path.join(self.tmp, "report.json")
+        cmd = [os.path.join(bin_dir, "exoctl"), "run", manifest, "--domain", str(domain),
+               "--duration", str(duration), "--report", self.report_path,
+               "--work-dir", os.path.join(self.tmp, "work")]
+        for s in sets:
+            cmd += ["--set", s]
+        cmd += list(extra)
+        print("$ " + " ".join(cmd), flush=True)
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.lines = []
+        self.pids = {}
+        self.active = threading.Event()
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self):
+        for line in self.proc.stdout:
+            line = line.rstrip("\n")
+            self.lines.append(line)
+            print("  | " + line, flush=True)
+            m = re.match(r"exoctl: (?:started|restarted) (\S+) \((?:\w+, )?pid (\d+)\)", line)
+            if m:
+                self.pids[m.group(1)] = int(m.group(2))
+            if "all services active" in line:
+                self.active.set()
+
+    def wait_active(self, timeout=40):
+        if not self.active.wait(timeout):
+            raise Failure("the stack did not become active within %d s" % timeout)
+
+    def wait(self, timeout=120):
+        try:
+            code = self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.send_signal(signal.SIGTERM)
+            self.proc.wait(10)
+            raise Failure("exoctl run did not finish in time")
+        self._reader.join(5)
+        return code
+
+    def report(self):
+        with open(self.report_path) as f:
+            return json.load(f)
+
+    def exoctl(self, *args, timeout=20):
+        cmd = [os.path.join(self.bin_dir, "exoctl")] + list(args) + ["--domain", str(self.domain)]
+        print("$ " + " ".join(cmd), flush=True)
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+        print("  > " + (r.stdout + r.stderr).strip().replace("\n", "\n  > "), flush=True)
+        return r
+
+
+def events(report, level=None, source=None):
+    out = []
+    for e in report.get("safety_events", []):
+        if level and e["level"] != level:
+            continue
+        if source and e["source"] != source:
+            continue
+        out.append(e)
+    return out
+
+
+def main(test):
+    """Runs `test(bin_dir, source_dir, domain)` with arguments from ctest."""
+    bin_dir, source_dir, domain = sys.argv[1], sys.argv[2], int(sys.argv[3])
+    try:
+        test(bin_dir, source_dir, domain)
+    except Failure as f:
+        print(f"FAILED: {f}", flush=True)
+        sys.exit(1)
+    print("PASSED", flush=True)

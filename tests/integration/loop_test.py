@@ -1,0 +1,30 @@
+"""The whole loop for 10 s at 1 kHz in real time: >= 99 % of cycles get their command in time.
+
+Usage (ctest): loop_test.py BIN_DIR SOURCE_DIR DOMAIN MANIFEST
+"""
+import os
+import sys
+
+import harness
+from harness import check
+
+
+def test(bin_dir, source_dir, domain):
+    manifest = os.path.join(source_dir, "deploy", sys.argv[4])
+    stack = harness.Stack(bin_dir, manifest, domain, duration=10)
+    code = stack.wait()
+    r = stack.report()
+    check(code == 0, f"exoctl run exits 0 (got {code})")
+    check(r["cycles"] >= 9500, f"about 10 s at 1 kHz ({r['cycles']} cycles)")
+    pct = 100.0 * r["commands_applied"] / r["cycles"]
+    check(pct >= 99.0, f"commands applied in time {pct:.2f} % >= 99 %")
+    check(all(s["exit_code"] == 0 for s in r["services"]), "every service exits cleanly")
+    check(r["e2e_latency_us"]["count"] > 0 and r["e2e_latency_us"]["p50"] > 0, "end-to-end latency measured")
+    check(not harness.events(r, "e-stop") and not harness.events(r, "controlled-stop"),
+          "no stop during a normal run")
+    vendors = {s["name"]: s["vendor"] for s in r["services"]}
+    print(f"  vendors {vendors}, e2e {r['e2e_latency_us']}, tracking {r['tracking_rmse_deg']:.2f} deg")
+
+
+if __name__ == "__main__":
+    harness.main(test)
