@@ -2,7 +2,7 @@
 # Installs every Debian 12 package the project needs to build, run and test. Run as root.
 set -euo pipefail
 packages=(
-  build-essential cmake ninja-build pkg-config git
+  build-essential cmake ninja-build pkg-config git procps iproute2
   cyclonedds-dev cyclonedds-tools libcycloneddsidl0 
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libeigen3-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev

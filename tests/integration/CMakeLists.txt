@@ -26,3 +26,4 @@ exo_add_integration_test(it_nan_angle bad_sample_test.py 45 STACK ARGS nan-angle
 exo_add_integration_test(it_inf_velocity bad_sample_test.py 46 STACK ARGS inf-velocity)
 exo_add_integration_test(it_angle_out_of_range bad_sample_test.py 47 STACK ARGS angle-out-of-range)
 exo_add_integration_test(it_bad_config bad_config_test.py 48)
+exo_add_integration_test(it_start_order start_order_test.py 49 STACK)
