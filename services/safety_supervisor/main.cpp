@@ -51,6 +51,10 @@ int main(int argc, char** argv) {
   app.add_flag("--check-config", check_only, "validate the configuration and exit");
   double state_hz = 50.0;
   app.add_option("--state-hz", state_hz, "safety/state publication rate")->check(CLI::Range(1.0, 1000.0));
+  // 500 Hz: every escalation threshold of the policy is 20 ms or more, and a single corrupt
+  // sample is kept for the tick by the readers, so a 2 ms tick loses nothing and halves wake-ups.
+  double tick_hz = 500.0;
+  app.add_option("--tick-hz", tick_hz, "rate of the supervision tick")->check(CLI::Range(100.0, 1000.0));
   CLI11_PARSE(app, argc, argv);
   if (common.name.empty()) common.name = "safety-supervisor";
   exo::rt::init_logging(common.name);
@@ -203,8 +207,8 @@ int main(int argc, char** argv) {
     exo::rt::log_info("{}: active, policy {}, {} streams, {} services", svc.name(), policy_path,
                       sup.stream_count(), sup.service_count());
 
-    const int64_t period = 1'000'000;
-    const auto state_every = static_cast<uint64_t>(std::max(1.0, 1000.0 / state_hz));
+    const auto period = static_cast<int64_t>(1e9 / tick_hz);
+    const auto state_every = static_cast<uint64_t>(std::max(1.0, tick_hz / state_hz));
     exo_SafetyState st{};
     uint64_t state_seq = 0;
     uint8_t last_published_level = 255;

@@ -365,7 +365,7 @@ class FastParticipant final : public Participant {
     std::unique_lock lk(mu_);
     int64_t next = mono_ns();
     while (!stop_) {
-      next += 500'000;  // half a 1 ms period: a miss is seen within 0.5 ms of falling due
+      next += 1'000'000;  // a miss is seen within 1 ms of falling due, like Cyclone's timer
       cv_.wait_until(lk, std::chrono::steady_clock::time_point(std::chrono::nanoseconds(next)),
                      [this] { return stop_; });
       const int64_t now = mono_ns();

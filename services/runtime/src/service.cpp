@@ -144,7 +144,11 @@ Service::Service(std::string kind, CommonOptions options) : kind_(std::move(kind
 }
 
 Service::~Service() {
-  heartbeat_stop_.store(true);
+  {
+    std::lock_guard lk(heartbeat_mu_);
+    heartbeat_stop_ = true;
+  }
+  heartbeat_cv_.notify_all();
   if (heartbeat_.joinable()) heartbeat_.join();
   // A last heartbeat says the service finished cleanly (not lost).
   lifecycle_.store(exo_kLifecycleFinalized);
@@ -219,11 +223,11 @@ void Service::heartbeat_loop() {
     last_t = now;
     if (last) break;
     next += period_ns;
-    while (mono_ns() < next) {
-      if (heartbeat_stop_.load()) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    if (heartbeat_stop_.load()) {
+    std::unique_lock lk(heartbeat_mu_);
+    const bool stop = heartbeat_cv_.wait_until(
+        lk, std::chrono::steady_clock::time_point(std::chrono::nanoseconds(next)),
+        [this] { return heartbeat_stop_; });
+    if (stop) {
       lifecycle_.store(exo_kLifecycleFinalized);
       last = true;
     }

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -149,7 +150,9 @@ class Service {
   Writer<exo_ServiceStatus> status_writer_;
   Reader<exo_ServiceStatus> status_reader_;
   std::thread heartbeat_;
-  std::atomic<bool> heartbeat_stop_{false};
+  std::mutex heartbeat_mu_;  // the heartbeat thread's sleep only
+  std::condition_variable heartbeat_cv_;
+  bool heartbeat_stop_ = false;
   int64_t start_mono_ns_ = 0;
 };
 
