@@ -89,8 +89,9 @@ std::optional<Manifest> parse_manifest(const std::string& text, const std::strin
   std::string s;
   if (scalar(root, "domain", s, path, "manifest", errors, false)) {
     try {
-      const long d = std::stol(s);
-      if (d < 0 || d > 230) throw std::out_of_range("domain");
+      size_t used = 0;
+      const long d = std::stol(s, &used);
+      if (used != s.size() || d < 0 || d > 230) throw std::out_of_range("domain");
       m.domain = static_cast<uint32_t>(d);
     } catch (const std::exception&) {
       errors.push_back(at(path, root["domain"]) + "domain: expected an integer 0..230, got '" + s + "'");
@@ -164,8 +165,10 @@ std::optional<Manifest> parse_manifest(const std::string& text, const std::strin
       }
       if (scalar(n, "restart_delay_s", s, path, ctx, errors, false)) {
         try {
-          sp.restart_delay_s = std::stod(s);
-          if (!(sp.restart_delay_s >= 0 && sp.restart_delay_s < 3600)) throw std::out_of_range("delay");
+          size_t used = 0;
+          sp.restart_delay_s = std::stod(s, &used);
+          if (used != s.size() || !(sp.restart_delay_s >= 0 && sp.restart_delay_s < 3600))
+            throw std::out_of_range("delay");
         } catch (const std::exception&) {
           errors.push_back(at(path, n["restart_delay_s"]) + ctx + ".restart_delay_s: expected seconds 0..3600, got '" + s + "'");
         }

@@ -3,6 +3,7 @@
 #include "run.hpp"
 
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -79,6 +80,8 @@ pid_t spawn(const std::vector<std::string>& argv) {
     // The services get exoctl's signals only through exoctl: Ctrl-C in a terminal reaches the
     // whole foreground group, and a clean stop needs one order.
     setpgid(0, 0);
+    // If exoctl itself dies (kill -9), its services stop instead of running on unsupervised.
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
     signal(SIGINT, SIG_DFL);
     signal(SIGTERM, SIG_DFL);
     execv(args[0], args.data());

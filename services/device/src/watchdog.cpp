@@ -38,18 +38,22 @@ WatchdogOutput evaluate(const WatchdogParams& p, const WatchdogInput& in) noexce
 }
 
 const char* describe_trips(uint32_t trips, char* buf, unsigned size) noexcept {
-  static constexpr const char* kNames[] = {"no-command",       "command-invalid", "e-stop",
-                                           "controlled-stop",  "supervisor-lost", "commanded-off"};
+  static constexpr const char* kNames[] = {"no-command",      "command-invalid", "e-stop",
+                                           "controlled-stop", "supervisor-lost", "commanded-off"};
   if (size == 0) return buf;
+  if (trips == 0) {
+    std::snprintf(buf, size, "none");
+    return buf;
+  }
   buf[0] = '\0';
   size_t used = 0;
-  for (unsigned i = 0; i < 6; ++i) {
+  for (unsigned i = 0; i < 6 && used + 1 < size; ++i) {
     if (!(trips & (1u << i))) continue;
+    // snprintf truncates what does not fit: a short buffer shows the start, never "none".
     const int n = std::snprintf(buf + used, size - used, "%s%s", used ? "+" : "", kNames[i]);
-    if (n < 0 || used + static_cast<size_t>(n) >= size) break;
+    if (n < 0) break;
     used += static_cast<size_t>(n);
   }
-  if (used == 0) std::snprintf(buf, size, "none");
   return buf;
 }
 
