@@ -41,6 +41,7 @@ const char* describe_trips(uint32_t trips, char* buf, unsigned size) noexcept {
   static constexpr const char* kNames[] = {"no-command",      "command-invalid", "e-stop",
                                            "controlled-stop", "supervisor-lost", "commanded-off"};
   if (size == 0) return buf;
+  trips &= (1u << 6) - 1;  // bits without a name are not trips
   if (trips == 0) {
     std::snprintf(buf, size, "none");
     return buf;
