@@ -2,6 +2,7 @@
 // estimate of a sensor sample arrives (one pass down the chain per cycle). A thin process around
 // exo::control::Controller. Mode changes arrive as operator commands and are refused with a
 // reason where unsafe.
+#include <array>
 #include <iostream>
 
 #include "exo/control/controller.hpp"
@@ -70,6 +71,11 @@ int main(int argc, char** argv) {
     exo::rt::Latest<TimedJoint> latest_joint;
     std::atomic<int64_t> last_estimate_ns{0};
     std::atomic<uint64_t> last_commanded_seq{0};
+    // What the controller answered, for the statistics file: commands per applied mode and per
+    // status flag (so a run shows why torque was off, not only that it was).
+    std::array<std::atomic<uint64_t>, 3> commands_by_mode{};
+    std::array<std::atomic<uint64_t>, 3> commands_by_flag{};
+    std::atomic<uint64_t> commands_without_estimate{0};
     constexpr int64_t kEstimateStaleNs = 5'000'000;
 
     auto command_writer = svc.writer<exo_ActuatorCommand>(exo::rt::topics::kActuatorCommand);
@@ -102,6 +108,10 @@ int main(int argc, char** argv) {
       c.status = o.flags;
       command_writer.write(c);
       last_commanded_seq.store(seq, std::memory_order_relaxed);
+      commands_by_mode[static_cast<size_t>(o.mode) % 3].fetch_add(1, std::memory_order_relaxed);
+      for (size_t b = 0; b < 3; ++b)
+        if (o.flags & (1u << b)) commands_by_flag[b].fetch_add(1, std::memory_order_relaxed);
+      if (estimate == nullptr) commands_without_estimate.fetch_add(1, std::memory_order_relaxed);
       svc.stats().compute.record_ns(exo::rt::mono_ns() - t0);
       svc.stats().cycles.fetch_add(1, std::memory_order_relaxed);
     };
@@ -147,7 +157,14 @@ int main(int argc, char** argv) {
     exo::rt::log_info("{}: active, mode {}", svc.name(),
                       exo::control::to_string(static_cast<exo::control::Mode>(mode.load())));
     while (!exo::rt::Service::stop_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    svc.write_stats({{"mode", exo::control::to_string(static_cast<exo::control::Mode>(mode.load()))}});
+    svc.write_stats(
+        {{"mode", exo::control::to_string(static_cast<exo::control::Mode>(mode.load()))},
+         {"commands_by_mode", {{"off", commands_by_mode[0].load()}, {"transparent", commands_by_mode[1].load()},
+                               {"admittance", commands_by_mode[2].load()}}},
+         {"commands_flagged", {{"reference_clamped", commands_by_flag[0].load()},
+                               {"torque_saturated", commands_by_flag[1].load()},
+                               {"input_invalid", commands_by_flag[2].load()}}},
+         {"commands_without_estimate", commands_without_estimate.load()}});
     return 0;
   } catch (const std::exception& ex) {
     exo::rt::log_error("{}", ex.what());

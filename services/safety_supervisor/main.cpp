@@ -5,6 +5,7 @@
 // thread feeds the library, publishes the state and drains the events. The library object is
 // touched by the tick and, for operator commands, under a mutex held for microseconds.
 #include <array>
+#include <cmath>
 #include <iostream>
 #include <mutex>
 
@@ -36,9 +37,14 @@ struct ServiceWatch {
   uint64_t seen = 0;
 };
 
-bool finite_joint(const exo_JointState& j) {
-  return std::isfinite(j.knee_angle_rad) && std::isfinite(j.knee_velocity_rad_s) &&
-         std::isfinite(j.spring_torque_nm);
+// A sample the tick must see even if a newer one replaces it before the tick runs: anything
+// non-finite or beyond a warning limit of the policy.
+bool suspicious(const exo_JointState& j, const exo::safety::JointStateChecks& c) {
+  const double deg = j.knee_angle_rad * 180.0 / exo::safety::kPi;
+  return !std::isfinite(j.knee_angle_rad) || !std::isfinite(j.knee_velocity_rad_s) ||
+         !std::isfinite(j.spring_torque_nm) || !(deg >= c.knee_soft_min_deg && deg <= c.knee_soft_max_deg) ||
+         !(std::fabs(j.knee_velocity_rad_s) <= c.knee_velocity_warning_rad_s) ||
+         !(std::fabs(j.spring_torque_nm) <= c.spring_torque_warning_nm);
 }
 
 }  // namespace
@@ -113,7 +119,7 @@ int main(int argc, char** argv) {
       if (s.topic == exo::rt::topics::kJointState) {
         joint_readers.push_back(svc.reader<exo_JointState>(t, [&, w](const exo_JointState& j, const exo::rt::SampleMeta& m) {
           joint_latest.store(j);
-          if (!finite_joint(j)) joint_bad.store(j);
+          if (suspicious(j, policy->joint_state)) joint_bad.store(j);
           record(w, j.source_seq, m);
         }, events_for(w)));
       } else if (s.topic == exo::rt::topics::kEmgRaw) {
@@ -128,7 +134,7 @@ int main(int argc, char** argv) {
       } else if (s.topic == exo::rt::topics::kActuatorCommand) {
         command_readers.push_back(svc.reader<exo_ActuatorCommand>(t, [&, w](const exo_ActuatorCommand& c, const exo::rt::SampleMeta& m) {
           command_latest.store(c);
-          if (!std::isfinite(c.torque_ref_nm)) command_bad.store(c);
+          if (!(std::fabs(c.torque_ref_nm) <= policy->command.torque_ref_limit_nm)) command_bad.store(c);
           record(w, c.source_seq, m);
         }, events_for(w)));
       } else if (s.topic == exo::rt::topics::kStiffnessSetpoint) {

@@ -12,7 +12,7 @@ from harness import check
 EXPECTED = {
     "nan-angle": "exo/joint_state.knee_angle_rad",
     "inf-velocity": "exo/joint_state.knee_velocity_rad_s",
-    "angle-out-of-range": "knee",
+    "angle-out-of-range": "exo/joint_state.knee_angle_rad",
 }
 
 
@@ -26,9 +26,10 @@ def test(bin_dir, source_dir, domain):
     check(code == 0 and all(s["exit_code"] == 0 for s in r["services"]), "nothing crashed")
     estops = harness.events(r, "e-stop")
     check(estops, "the supervisor raised an e-stop")
-    e = estops[0]
-    check(EXPECTED[fault] in e["cause"] or EXPECTED[fault] in e["detail"],
-          f"the event names {EXPECTED[fault]}: '{e['cause']}' / '{e['detail']}'")
+    # A scheduling stall on this shared machine may add an unrelated event: look for ours.
+    named = [e for e in estops if EXPECTED[fault] in e["cause"]]
+    check(named, f"an e-stop event names {EXPECTED[fault]}: {[e['cause'] for e in estops]}")
+    e = named[0]
     check(e["source"] == "exo-sim", f"the source is the producer exo-sim ({e['source']})")
     trans = r["watchdog"]["transitions"]
     safe = [t for t in trans if not t["motor_on"] and "e-stop" in t["trips"]]

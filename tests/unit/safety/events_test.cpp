@@ -27,7 +27,7 @@ TEST(SafetyEvents, TransitionsCarryFromToCauseSourceAndTime) {
   EXPECT_EQ(events[0].time_ns, ms(11));
   EXPECT_EQ(events[0].from, Level::Ok);
   EXPECT_EQ(events[0].to, Level::Warning);
-  EXPECT_STREQ(events[0].cause, "spring torque above warning limit");
+  EXPECT_STREQ(events[0].cause, "exo/joint_state.spring_torque_nm above warning limit");
   EXPECT_STREQ(events[0].source, "exo-sim");
   EXPECT_TRUE(test::contains(events[0].detail, "75.0 Nm")) << events[0].detail;
 

@@ -40,7 +40,7 @@ TEST(SafetyJointLimits, KneeAngleSoftRangeWarnsJustBeyond) {
   std::string cause;
   std::string source;
   EXPECT_EQ(level_for(angle_rad(above(deg_to_rad(118.0))), &cause, &source), Level::Warning);
-  EXPECT_EQ(cause, "knee angle outside soft range");
+  EXPECT_EQ(cause, "exo/joint_state.knee_angle_rad outside soft range");
   EXPECT_EQ(source, "exo-sim");
 }
 
@@ -50,7 +50,7 @@ TEST(SafetyJointLimits, KneeAngleHardRangeEStopsJustBeyond) {
   EXPECT_EQ(level_for(angle_deg(123.0)), Level::Warning);
   std::string cause;
   EXPECT_EQ(level_for(angle_rad(above(deg_to_rad(123.0))), &cause), Level::EStop);
-  EXPECT_EQ(cause, "knee angle outside hard range");
+  EXPECT_EQ(cause, "exo/joint_state.knee_angle_rad outside hard range");
   EXPECT_EQ(level_for(angle_deg(-90.0)), Level::EStop);
   EXPECT_EQ(level_for(angle_deg(0.0)), Level::Warning);  // at the mechanical stop: warn only
   EXPECT_EQ(level_for(angle_deg(120.0)), Level::Warning);
@@ -65,7 +65,7 @@ TEST(SafetyJointLimits, KneeVelocityLimitsBothDirections) {
   }
   std::string cause;
   level_for(velocity(-11.0), &cause);
-  EXPECT_EQ(cause, "knee velocity above e-stop limit");
+  EXPECT_EQ(cause, "exo/joint_state.knee_velocity_rad_s above e-stop limit");
 }
 
 TEST(SafetyJointLimits, SpringTorqueLimitsBothDirections) {
@@ -79,7 +79,7 @@ TEST(SafetyJointLimits, SpringTorqueLimitsBothDirections) {
   }
   std::string cause;
   level_for(torque(85.0), &cause);
-  EXPECT_EQ(cause, "spring torque above stop limit");
+  EXPECT_EQ(cause, "exo/joint_state.spring_torque_nm above stop limit");
 }
 
 TEST(SafetyJointLimits, LimitsComeFromThePolicy) {
@@ -125,7 +125,7 @@ TEST(SafetyJointLimits, EscalationWithinOneCauseIsAnEventEachStep) {
   EXPECT_EQ(events[0].to, Level::Warning);
   EXPECT_EQ(events[1].to, Level::ControlledStop);
   EXPECT_EQ(events[2].to, Level::EStop);
-  EXPECT_STREQ(events[2].cause, "spring torque above e-stop limit");
+  EXPECT_STREQ(events[2].cause, "exo/joint_state.spring_torque_nm above e-stop limit");
   EXPECT_TRUE(test::contains(events[2].detail, "95.0 Nm")) << events[2].detail;
 }
 

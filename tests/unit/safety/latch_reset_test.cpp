@@ -111,7 +111,7 @@ TEST(SafetyLatch, ResetReturnsToTheLevelOfActiveWarnings) {
   const ResetResult r = h.sup.request_reset("alice", "ok", h.now);
   EXPECT_TRUE(r.accepted) << r.reason;
   EXPECT_EQ(h.sup.level(), Level::Warning);
-  EXPECT_STREQ(h.sup.cause(), "knee angle outside soft range");
+  EXPECT_STREQ(h.sup.cause(), "exo/joint_state.knee_angle_rad outside soft range");
   EXPECT_FALSE(h.sup.latched());
 }
 
@@ -157,7 +157,7 @@ TEST(SafetyLatch, ControlledStopRefusesResetWhileItPersists) {
   h.run_ms(3);
   const ResetResult r = h.sup.request_reset("alice", "x", h.now);
   EXPECT_FALSE(r.accepted);
-  EXPECT_STREQ(r.reason, "spring torque still above stop limit");
+  EXPECT_STREQ(r.reason, "exo/joint_state.spring_torque_nm still above stop limit");
 }
 
 TEST(SafetyLatch, ControlledStopClearsAfterHoldWhenPolicySaysSo) {

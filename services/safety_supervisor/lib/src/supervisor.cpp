@@ -291,8 +291,8 @@ void Supervisor::check_joint_state(const JointSample& s, int64_t now_ns) noexcep
     if (wants_text(c, lvl)) {
       Condition& x = conds_[static_cast<std::size_t>(c)];
       const char* range = lvl == Level::EStop ? "hard" : "soft";
-      Text(x.cause).s("knee angle outside ").s(range).s(" range");
-      Text(x.still).s("knee angle still outside ").s(range).s(" range");
+      Text(x.cause).s(j.topic).s(".knee_angle_rad outside ").s(range).s(" range");
+      Text(x.still).s(j.topic).s(".knee_angle_rad still outside ").s(range).s(" range");
       Text(x.detail).s("knee at ").f(a * (180.0 / kPi), 2).s(" deg; soft [").f(j.knee_soft_min_deg, 1).s(", ")
           .f(j.knee_soft_max_deg, 1).s("], hard [").f(j.knee_hard_min_deg, 1).s(", ").f(j.knee_hard_max_deg, 1)
           .s("] deg");
@@ -311,8 +311,8 @@ void Supervisor::check_joint_state(const JointSample& s, int64_t now_ns) noexcep
     if (wants_text(c, lvl)) {
       Condition& x = conds_[static_cast<std::size_t>(c)];
       const char* limit = lvl == Level::EStop ? "e-stop" : "warning";
-      Text(x.cause).s("knee velocity above ").s(limit).s(" limit");
-      Text(x.still).s("knee velocity still above ").s(limit).s(" limit");
+      Text(x.cause).s(j.topic).s(".knee_velocity_rad_s above ").s(limit).s(" limit");
+      Text(x.still).s(j.topic).s(".knee_velocity_rad_s still above ").s(limit).s(" limit");
       Text(x.detail).s("|knee velocity| ").f(v, 2).s(" rad/s; warning above ").f(j.knee_velocity_warning_rad_s, 2)
           .s(", e-stop above ").f(j.knee_velocity_estop_rad_s, 2).s(" rad/s");
     }
@@ -332,8 +332,8 @@ void Supervisor::check_joint_state(const JointSample& s, int64_t now_ns) noexcep
     if (wants_text(c, lvl)) {
       Condition& x = conds_[static_cast<std::size_t>(c)];
       const char* limit = lvl == Level::EStop ? "e-stop" : lvl == Level::ControlledStop ? "stop" : "warning";
-      Text(x.cause).s("spring torque above ").s(limit).s(" limit");
-      Text(x.still).s("spring torque still above ").s(limit).s(" limit");
+      Text(x.cause).s(j.topic).s(".spring_torque_nm above ").s(limit).s(" limit");
+      Text(x.still).s(j.topic).s(".spring_torque_nm still above ").s(limit).s(" limit");
       Text(x.detail).s("|spring torque| ").f(t, 1).s(" Nm; warning above ").f(j.spring_torque_warning_nm, 1)
           .s(", stop above ").f(j.spring_torque_controlled_stop_nm, 1).s(", e-stop above ")
           .f(j.spring_torque_estop_nm, 1).s(" Nm");
