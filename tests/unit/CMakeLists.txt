@@ -1,3 +1,4 @@
+add_subdirectory(support)
 add_subdirectory(sim)
 add_subdirectory(emg)
 add_subdirectory(control)

@@ -1,6 +1,8 @@
 // Controller::step() must not touch the heap (Drake-style allocation counting).
 #include <gtest/gtest.h>
 
+#include "allocation_counter.hpp"
+
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -10,60 +12,11 @@
 
 #include "exo/control/controller.hpp"
 
+using exo::test::g_allocations;
+using exo::test::g_counting;
 namespace {
-bool g_counting = false;
-long g_allocations = 0;
 std::vector<int>* volatile g_escape = nullptr;  // keeps the probe allocation from being elided
-
-void* counted_alloc(std::size_t n) {
-  if (g_counting) ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* counted_alloc_aligned(std::size_t n, std::align_val_t al) {
-  if (g_counting) ++g_allocations;
-  const auto a = static_cast<std::size_t>(al);
-  if (void* p = std::aligned_alloc(a, ((n == 0 ? 1 : n) + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
 }  // namespace
-
-void* operator new(std::size_t n) {
-  return counted_alloc(n);
-}
-void* operator new[](std::size_t n) {
-  return counted_alloc(n);
-}
-void* operator new(std::size_t n, std::align_val_t a) {
-  return counted_alloc_aligned(n, a);
-}
-void* operator new[](std::size_t n, std::align_val_t a) {
-  return counted_alloc_aligned(n, a);
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::align_val_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::align_val_t) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
 
 using namespace exo::control;
 

@@ -14,4 +14,4 @@ exo_add_unit_test(safety_events_test SOURCES events_test.cpp LIBS exo_safety)
 exo_add_unit_test(safety_policy_yaml_test SOURCES policy_yaml_test.cpp LIBS exo_safety)
 target_compile_definitions(safety_policy_yaml_test PRIVATE
   EXO_SAFETY_POLICY_FILE="${CMAKE_CURRENT_SOURCE_DIR}/../../../deploy/safety-policy.yaml")
-exo_add_unit_test(safety_no_allocation_test SOURCES no_allocation_test.cpp LIBS exo_safety)
+exo_add_unit_test(safety_no_allocation_test SOURCES no_allocation_test.cpp LIBS exo_safety exo_test_allocation_counter)

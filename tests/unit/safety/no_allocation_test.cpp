@@ -3,6 +3,8 @@
 // limit_malloc tests do the same).
 #include <gtest/gtest.h>
 
+#include "allocation_counter.hpp"
+
 #include <cmath>
 #include <cstddef>
 #include <cstdlib>
@@ -11,36 +13,8 @@
 
 #include "safety_test_support.hpp"
 
-namespace {
-bool g_counting = false;
-std::size_t g_allocations = 0;
-
-void* counted_alloc(std::size_t n) {
-  if (g_counting) ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* counted_aligned_alloc(std::size_t n, std::align_val_t a) {
-  if (g_counting) ++g_allocations;
-  const auto align = static_cast<std::size_t>(a);
-  const std::size_t size = ((n == 0 ? 1 : n) + align - 1) / align * align;
-  if (void* p = std::aligned_alloc(align, size)) return p;
-  throw std::bad_alloc();
-}
-}  // namespace
-
-void* operator new(std::size_t n) { return counted_alloc(n); }
-void* operator new[](std::size_t n) { return counted_alloc(n); }
-void* operator new(std::size_t n, std::align_val_t a) { return counted_aligned_alloc(n, a); }
-void* operator new[](std::size_t n, std::align_val_t a) { return counted_aligned_alloc(n, a); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+using exo::test::g_allocations;
+using exo::test::g_counting;
 
 namespace exo::safety {
 namespace {

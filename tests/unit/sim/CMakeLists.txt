@@ -7,5 +7,5 @@ exo_add_unit_test(exo_sim_motor_off_test SOURCES motor_off_test.cpp LIBS exo_sim
 exo_add_unit_test(exo_sim_joint_stops_test SOURCES joint_stops_test.cpp LIBS exo_sim_model)
 exo_add_unit_test(exo_sim_gait_tracking_test SOURCES gait_tracking_test.cpp LIBS exo_sim_model)
 exo_add_unit_test(exo_sim_emg_synthesis_test SOURCES emg_synthesis_test.cpp LIBS exo_sim_model)
-exo_add_unit_test(exo_sim_step_allocation_test SOURCES step_allocation_test.cpp LIBS exo_sim_model)
+exo_add_unit_test(exo_sim_step_allocation_test SOURCES step_allocation_test.cpp LIBS exo_sim_model exo_test_allocation_counter)
 exo_add_unit_test(exo_sim_input_validation_test SOURCES input_validation_test.cpp LIBS exo_sim_model)

@@ -2,48 +2,15 @@
 // counts only while a thread-local flag is set.
 #include <gtest/gtest.h>
 
+#include "allocation_counter.hpp"
+
 #include <cstdlib>
 #include <new>
 
 #include "plant_test_util.hpp"
 
-namespace {
-thread_local bool g_counting = false;
-thread_local long g_allocations = 0;
-
-void* counted_alloc(std::size_t size) {
-  if (g_counting) ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-}  // namespace
-
-void* operator new(std::size_t size) {
-  return counted_alloc(size);
-}
-void* operator new[](std::size_t size) {
-  return counted_alloc(size);
-}
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  if (g_counting) ++g_allocations;
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  if (g_counting) ++g_allocations;
-  return std::malloc(size == 0 ? 1 : size);
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
+using exo::test::g_allocations;
+using exo::test::g_counting;
 
 namespace exo::sim {
 namespace {
@@ -60,7 +27,7 @@ TEST(StepAllocation, CounterWorks) {
   long n = 0;
   {
     CountScope scope;
-    auto* p = new int(3);
+    int* volatile p = new int(3);  // volatile: the pair may not be elided
     delete p;
     n = g_allocations;
   }
