@@ -62,22 +62,13 @@ class SimDevice final : public exo::device::Device {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"exo-sim: simulated knee exoskeleton and wearer (the loop's clock)"};
-  exo::rt::CommonOptions common;
-  exo::rt::add_common_options(app, common);
-  bool check_only = false;
-  app.add_flag("--check-config", check_only, "validate the configuration and exit");
-  CLI11_PARSE(app, argc, argv);
-  if (common.name.empty()) common.name = "exo-sim";
-  exo::rt::init_logging(common.name);
-
+  exo::rt::ServiceCommandLine cli("exo-sim: simulated knee exoskeleton and wearer (the loop's clock)");
+  if (const int code = cli.parse(argc, argv, "exo-sim"); code >= 0) return code;
+  const auto& common = cli.common;
   std::vector<std::string> errors;
   const auto cfg = exo::simcfg::from_params(common.params, errors);
-  if (!cfg) {
-    for (const auto& e : errors) std::cerr << common.name << ": " << e << "\n";
-    return 2;
-  }
-  if (check_only) return 0;
+  if (!cfg) return exo::rt::report_config_errors(common.name, errors);
+  if (cli.check_only) return 0;
   try {
     exo::rt::Service::install_signal_handlers();
     exo::rt::Service svc("exo-sim", common);

@@ -42,24 +42,12 @@ std::optional<exo::control::Mode> parse_mode(std::string_view s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"controller: admittance / transparent / off"};
-  exo::rt::CommonOptions common;
-  exo::rt::add_common_options(app, common);
-  bool check_only = false;
-  app.add_flag("--check-config", check_only, "validate the configuration and exit");
-  CLI11_PARSE(app, argc, argv);
-  if (common.name.empty()) common.name = "controller";
-  exo::rt::init_logging(common.name);
-
-  std::vector<std::string> errors;
-  const auto kv = exo::rt::parse_params(common.params, {}, errors);
-  auto params = exo::control::params_from_config(kv, errors);
-  if (params) for (const auto& e : params->validate()) errors.push_back(e);
-  if (!errors.empty() || !params) {
-    for (const auto& e : errors) std::cerr << common.name << ": " << e << "\n";
-    return 2;
-  }
-  if (check_only) return 0;
+  exo::rt::ServiceCommandLine cli("controller: admittance / transparent / off");
+  if (const int code = cli.parse(argc, argv, "controller"); code >= 0) return code;
+  const auto& common = cli.common;
+  const auto params = exo::rt::load_library_params(common, exo::control::params_from_config);
+  if (!params) return 2;
+  if (cli.check_only) return 0;
   try {
     exo::rt::Service::install_signal_handlers();
     exo::rt::Service svc("controller", common);

@@ -8,24 +8,12 @@
 #include "exo/runtime/service.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"emg-inference: EMG processing and human torque/stiffness estimate"};
-  exo::rt::CommonOptions common;
-  exo::rt::add_common_options(app, common);
-  bool check_only = false;
-  app.add_flag("--check-config", check_only, "validate the configuration and exit");
-  CLI11_PARSE(app, argc, argv);
-  if (common.name.empty()) common.name = "emg-inference";
-  exo::rt::init_logging(common.name);
-
-  std::vector<std::string> errors;
-  const auto kv = exo::rt::parse_params(common.params, {}, errors);
-  auto params = exo::emg::params_from_config(kv, errors);
-  if (params) for (const auto& e : params->validate()) errors.push_back(e);
-  if (!errors.empty() || !params) {
-    for (const auto& e : errors) std::cerr << common.name << ": " << e << "\n";
-    return 2;
-  }
-  if (check_only) return 0;
+  exo::rt::ServiceCommandLine cli("emg-inference: EMG processing and human torque/stiffness estimate");
+  if (const int code = cli.parse(argc, argv, "emg-inference"); code >= 0) return code;
+  const auto& common = cli.common;
+  const auto params = exo::rt::load_library_params(common, exo::emg::params_from_config);
+  if (!params) return 2;
+  if (cli.check_only) return 0;
   try {
     exo::rt::Service::install_signal_handlers();
     exo::rt::Service svc("emg-inference", common);

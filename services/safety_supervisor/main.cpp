@@ -50,20 +50,16 @@ bool suspicious(const exo_JointState& j, const exo::safety::JointStateChecks& c)
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"safety-supervisor: deadlines, liveliness, limits; latched e-stop"};
-  exo::rt::CommonOptions common;
-  exo::rt::add_common_options(app, common);
-  bool check_only = false;
-  app.add_flag("--check-config", check_only, "validate the configuration and exit");
+  exo::rt::ServiceCommandLine cli("safety-supervisor: deadlines, liveliness, limits; latched e-stop");
+  auto& app = cli.app;
   double state_hz = 50.0;
   app.add_option("--state-hz", state_hz, "safety/state publication rate")->check(CLI::Range(1.0, 1000.0));
   // 500 Hz: every escalation threshold of the policy is 20 ms or more, and a single corrupt
   // sample is kept for the tick by the readers, so a 2 ms tick loses nothing and halves wake-ups.
   double tick_hz = 500.0;
   app.add_option("--tick-hz", tick_hz, "rate of the supervision tick")->check(CLI::Range(100.0, 1000.0));
-  CLI11_PARSE(app, argc, argv);
-  if (common.name.empty()) common.name = "safety-supervisor";
-  exo::rt::init_logging(common.name);
+  if (const int code = cli.parse(argc, argv, "safety-supervisor"); code >= 0) return code;
+  const auto& common = cli.common;
 
   std::vector<std::string> errors;
   auto kv = exo::rt::parse_params(common.params, {"policy"}, errors);
@@ -71,11 +67,8 @@ int main(int argc, char** argv) {
   if (policy_path.empty()) errors.push_back("no safety policy: pass -p policy=deploy/safety-policy.yaml");
   std::optional<exo::safety::Policy> policy;
   if (errors.empty()) policy = exo::safety::Policy::load_yaml(policy_path, errors);
-  if (!errors.empty() || !policy) {
-    for (const auto& e : errors) std::cerr << common.name << ": " << e << "\n";
-    return 2;
-  }
-  if (check_only) return 0;
+  if (!errors.empty() || !policy) return exo::rt::report_config_errors(common.name, errors);
+  if (cli.check_only) return 0;
   try {
     exo::rt::Service::install_signal_handlers();
     exo::rt::Service svc("safety-supervisor", common);

@@ -59,6 +59,27 @@ void add_common_options(CLI::App& app, CommonOptions& o) {
   app.add_option("--heartbeat-hz", o.heartbeat_hz, "heartbeat rate")->check(CLI::Range(0.5, 100.0));
 }
 
+ServiceCommandLine::ServiceCommandLine(const std::string& description) : app(description) {
+  add_common_options(app, common);
+  app.add_flag("--check-config", check_only, "validate the configuration and exit");
+}
+
+int ServiceCommandLine::parse(int argc, char** argv, const std::string& default_name) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  if (common.name.empty()) common.name = default_name;
+  init_logging(common.name);
+  return -1;
+}
+
+int report_config_errors(const std::string& service, const std::vector<std::string>& errors) {
+  for (const auto& e : errors) std::cerr << service << ": " << e << "\n";
+  return 2;
+}
+
 std::map<std::string, std::string> parse_params(const std::vector<std::string>& params,
                                                 const std::vector<std::string>& known,
                                                 std::vector<std::string>& errors) {

@@ -45,11 +45,44 @@ struct CommonOptions {
 // Registers the common options on a CLI11 app.
 void add_common_options(CLI::App& app, CommonOptions& o);
 
+// The command line every service's main() starts with: the common options, --check-config, and
+// whatever the service adds to `app` before parse().
+struct ServiceCommandLine {
+  explicit ServiceCommandLine(const std::string& description);
+  // Parses and sets up logging; returns -1 to go on, or the exit code to return at once
+  // (help, or an unknown or malformed option, reported by CLI11).
+  int parse(int argc, char** argv, const std::string& default_name);
+  CLI::App app;
+  CommonOptions common;
+  bool check_only = false;
+};
+
+// Prints every configuration error, prefixed by the service's name; returns exit code 2.
+int report_config_errors(const std::string& service, const std::vector<std::string>& errors);
+
 // Parses `key=value` strings; every malformed entry or unknown key (if `known` is not empty) is
 // an error in words.
 std::map<std::string, std::string> parse_params(const std::vector<std::string>& params,
                                                 const std::vector<std::string>& known,
                                                 std::vector<std::string>& errors);
+
+// A library's parameters from the service's `-p key=value` options: `from_config` is the
+// library's params_from_config(); the result's validate() is applied too. On any error, prints
+// them all and returns nullopt.
+template <class FromConfig>
+auto load_library_params(const CommonOptions& o, FromConfig from_config)
+    -> decltype(from_config(std::map<std::string, std::string>{}, std::declval<std::vector<std::string>&>())) {
+  std::vector<std::string> errors;
+  const auto kv = parse_params(o.params, {}, errors);
+  auto params = from_config(kv, errors);
+  if (params)
+    for (const auto& e : params->validate()) errors.push_back(e);
+  if (!errors.empty() || !params) {
+    report_config_errors(o.name, errors);
+    return std::nullopt;
+  }
+  return params;
+}
 
 // Finds deploy/<file> from the executable's location (build/bin/.. -> source tree) or the working
 // directory; returns the path or an empty string.
