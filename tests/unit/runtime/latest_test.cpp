@@ -81,7 +81,8 @@ TEST(latest, ConcurrentReaderNeverSeesATornOrOlderValue) {
       slot.store(w);
       // A microsecond between stores leaves the reader windows to succeed in (on two cores a
       // writer storing back to back could starve it); stores still overlap loads constantly.
-      const auto next = std::chrono::steady_clock::now() + std::chrono::microseconds(1);
+      // (20 us: a sanitizer build copies far slower, and two ctest jobs share the two cores.)
+      const auto next = std::chrono::steady_clock::now() + std::chrono::microseconds(20);
       while (std::chrono::steady_clock::now() < next) {
       }
     }

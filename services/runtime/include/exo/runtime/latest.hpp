@@ -37,17 +37,20 @@ class Latest {
   uint64_t version() const noexcept { return seq_.load(std::memory_order_acquire) / 2; }
 
  private:
-  // Byte-wise relaxed atomics keep the racy copy well-defined.
+  static constexpr size_t kWords = (sizeof(T) + 7) / 8;
+  // Word-wise relaxed atomics keep the racy copy well-defined (and lock-free).
   void copy_in(const T& v) noexcept {
-    const auto* src = reinterpret_cast<const unsigned char*>(&v);
-    for (size_t i = 0; i < sizeof(T); ++i) bytes_[i].store(src[i], std::memory_order_relaxed);
+    uint64_t buf[kWords] = {};
+    std::memcpy(buf, &v, sizeof(T));
+    for (size_t i = 0; i < kWords; ++i) words_[i].store(buf[i], std::memory_order_relaxed);
   }
   void copy_out(T& v) const noexcept {
-    auto* dst = reinterpret_cast<unsigned char*>(&v);
-    for (size_t i = 0; i < sizeof(T); ++i) dst[i] = bytes_[i].load(std::memory_order_relaxed);
+    uint64_t buf[kWords];
+    for (size_t i = 0; i < kWords; ++i) buf[i] = words_[i].load(std::memory_order_relaxed);
+    std::memcpy(&v, buf, sizeof(T));
   }
   std::atomic<uint64_t> seq_{0};
-  std::atomic<unsigned char> bytes_[sizeof(T)]{};
+  std::atomic<uint64_t> words_[kWords]{};
 };
 
 }  // namespace exo::rt
