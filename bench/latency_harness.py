@@ -55,8 +55,15 @@ def ddsperf(duration, domain):
             mx.append(float(m.group(3)))
     if not p50:
         return None
+    # ddsperf's own CPU per second (user+system of its threads): the middleware's cost of one
+    # 1 kHz send and one 1 kHz receive in one process, the unit the stack pays per delivery.
+    cpu = []
+    for line in out.splitlines():
+        if "rss:" in line:
+            cpu.append(sum(float(u) + float(k) for u, k in re.findall(r":(\d+)%\+(\d+)%", line)))
     return {"one_way_p50_us": statistics.median(p50), "one_way_p99_us": statistics.median(p99),
-            "one_way_max_us": max(mx), "seconds": len(p50)}
+            "one_way_max_us": max(mx), "seconds": len(p50),
+            "ping_process_cpu_percent": statistics.median(cpu[2:]) if len(cpu) > 3 else None}
 
 
 def run_stack(bin_dir, manifest, duration, domain, sets=()):
@@ -112,7 +119,8 @@ def main():
     print()
     if ref:
         print(f"ddsperf 1 kHz ping/pong (Cyclone, one hop = half round trip): p50 {ref['one_way_p50_us']:.1f} us, "
-              f"p99 {ref['one_way_p99_us']:.1f} us, max {ref['one_way_max_us']:.0f} us")
+              f"p99 {ref['one_way_p99_us']:.1f} us, max {ref['one_way_max_us']:.0f} us; "
+              f"CPU of the ping process (1 send + 1 receive per ms) {ref['ping_process_cpu_percent']} %")
     print(f"{'stack':18} {'e2e p50':>9} {'p99':>9} {'max':>9} {'x ddsperf 3 hops':>17} {'in time':>8} "
           f"{'cycles/s':>9} {'misses':>7} {'CPU % of 1 core':>16}")
     for name in ("cyclone", "mixed", "cyclone-lockstep"):

@@ -46,7 +46,11 @@ void print_status_table(const std::map<std::string, exo_ServiceStatus>& st, std:
     const double age_s = static_cast<double>(now - s.stamp_ns) * 1e-9;
     out << std::left << std::setw(20) << name << std::setw(12) << s.host << std::setw(9) << s.vendor << std::setw(8) << s.pid
         << std::setw(11) << exo::ctl::lifecycle_name(s.lifecycle) << std::right << std::setw(10) << s.cycles << std::fixed
-        << std::setprecision(0) << std::setw(8) << s.rate_hz << "/s" << std::setw(7) << s.lateness_p99_us << " us"
+        << std::setprecision(0) << std::setw(8) << s.rate_hz << "/s";
+    // Data-driven services have no timed loop, hence no wake-up lateness.
+    if (s.lateness_p99_us > 0) out << std::setw(7) << s.lateness_p99_us << " us";
+    else out << std::setw(10) << "-";
+    out
         << std::setw(7) << s.compute_p50_us << " us" << std::setw(8) << s.deadline_misses << std::setw(7) << s.sequence_gaps
         << std::setprecision(1) << std::setw(7) << s.cpu_percent << std::setw(7) << age_s << "s"
         << (s.lifecycle == exo_kLifecycleActive && age_s > 2.0 ? "  (stale: lost?)" : "") << "\n";
