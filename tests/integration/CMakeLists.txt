@@ -28,3 +28,4 @@ exo_add_integration_test(it_angle_out_of_range bad_sample_test.py 47 STACK ARGS 
 exo_add_integration_test(it_bad_config bad_config_test.py 48)
 exo_add_integration_test(it_start_order start_order_test.py 49 STACK)
 exo_add_integration_test(it_kill_supervisor kill_supervisor_test.py 50 STACK)
+exo_add_integration_test(it_lockstep lockstep_test.py 51 STACK)

@@ -2,8 +2,10 @@
 
 Usage (ctest): loop_test.py BIN_DIR SOURCE_DIR DOMAIN MANIFEST
 """
+import json
 import os
 import sys
+import time
 
 import harness
 from harness import check
@@ -12,6 +14,17 @@ from harness import check
 def test(bin_dir, source_dir, domain):
     manifest = os.path.join(source_dir, "deploy", sys.argv[4])
     stack = harness.Stack(bin_dir, manifest, domain, duration=10)
+    stack.wait_active()
+    time.sleep(2.0)
+    # Operators see the stack over DDS, from heartbeats, as from any other host.
+    st = stack.exoctl("status", "--json")
+    services = {s["name"]: s for s in json.loads(st.stdout)}
+    check(st.returncode == 0 and set(services) == {"exo-sim", "emg-inference", "controller", "safety-supervisor"},
+          "exoctl status lists the four services")
+    check(all(s["state"] == "active" for s in services.values()), "all active")
+    check(900 < services["exo-sim"]["rate_hz"] < 1100, f"exo-sim runs at {services['exo-sim']['rate_hz']:.0f} Hz")
+    mon = stack.exoctl("monitor", "--once")
+    check(mon.returncode == 0 and "safety: ok" in mon.stdout, "exoctl monitor shows the safety state")
     code = stack.wait()
     r = stack.report()
     check(code == 0, f"exoctl run exits 0 (got {code})")
