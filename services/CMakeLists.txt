@@ -1,3 +1,4 @@
+add_subdirectory(common)
 add_subdirectory(runtime)
 add_subdirectory(device)
 add_subdirectory(emg_inference)

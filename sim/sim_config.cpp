@@ -1,21 +1,24 @@
 #include "sim_config.hpp"
 
-#include <charconv>
 #include <cmath>
+
+#include "exo/common/parse_number.hpp"
 
 #include "exo/runtime/service.hpp"
 
 namespace exo::simcfg {
+using exo::parse_number;
+
 namespace {
 
 bool number(const std::string& key, const std::string& text, double lo, double hi, double& out,
             std::vector<std::string>& errors) {
-  double v = 0;
-  const auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (ec != std::errc() || p != text.data() + text.size() || !std::isfinite(v)) {
+  const auto parsed = parse_number(text);
+  if (!parsed) {
     errors.push_back("parameter " + key + "='" + text + "': not a number");
     return false;
   }
+  const double v = *parsed;
   if (v < lo || v > hi) {
     errors.push_back("parameter " + key + "=" + text + ": out of range [" + std::to_string(lo) +
                      ", " + std::to_string(hi) + "]");

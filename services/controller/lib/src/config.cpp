@@ -1,32 +1,15 @@
 // ControllerParams from key/value configuration (start-up only; may allocate and reports errors).
-#include <charconv>
 #include <cmath>
 #include <functional>
+
+#include "exo/common/parse_number.hpp"
 
 #include "exo/control/controller.hpp"
 
 namespace exo::control {
 
-namespace {
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
-  return s;
-}
-
-std::optional<double> parse_number(std::string_view text) {
-  text = trim(text);
-  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
-  double v = 0.0;
-  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (text.empty() || ec != std::errc{} || ptr != text.data() + text.size() || !std::isfinite(v)) {
-    return std::nullopt;
-  }
-  return v;
-}
-
-}  // namespace
+using exo::parse_number;
+using exo::trim;
 
 std::optional<ControllerParams> params_from_config(const std::map<std::string, std::string>& kv,
                                                    std::vector<std::string>& errors) {

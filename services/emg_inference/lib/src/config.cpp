@@ -1,33 +1,15 @@
 // EstimatorParams from key/value configuration (start-up only; may allocate and reports errors).
-#include <charconv>
 #include <cmath>
 #include <functional>
+
+#include "exo/common/parse_number.hpp"
 
 #include "exo/emg/emg.hpp"
 
 namespace exo::emg {
 
-namespace {
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
-  return s;
-}
-
-// Whole-string finite decimal number, or nullopt.
-std::optional<double> parse_number(std::string_view text) {
-  text = trim(text);
-  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
-  double v = 0.0;
-  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (text.empty() || ec != std::errc{} || ptr != text.data() + text.size() || !std::isfinite(v)) {
-    return std::nullopt;
-  }
-  return v;
-}
-
-}  // namespace
+using exo::parse_number;
+using exo::trim;
 
 std::optional<EstimatorParams> default_params(std::string_view chain_name) {
   EstimatorParams p;
