@@ -14,6 +14,9 @@ cmake --build build -j "$jobs"
 # The integration tests hold a resource lock on the 1 kHz stack: they run one at a time.
 (cd build && ctest --output-on-failure -j "$jobs" -L integration)
 
+# The link protocol's parser under libFuzzer, briefly (longer on demand: tests/fuzz/run_fuzz.sh 3600).
+bash tests/fuzz/run_fuzz.sh 30
+
 cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=Debug -DEXO_WERROR=ON -DEXO_SANITIZE=ON \
   -DEXO_BUILD_BENCHMARKS=OFF
 cmake --build build-sanitize -j "$jobs"

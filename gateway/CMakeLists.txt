@@ -1,1 +1,2 @@
 # Hardware gateways, replay and bridges live here (see the recording and gateway issue).
+add_subdirectory(protocol)
