@@ -36,3 +36,22 @@ add_library(exo_messages STATIC)
 target_link_libraries(exo_messages PRIVATE exo_idl_c PUBLIC CycloneDDS::ddsc)
 target_include_directories(exo_messages PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 set_target_properties(exo_messages PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The HDF5 compound type of every message, for the recorder (services/recorder): generated from
+# the same IDL by gen_hdf5_types.py, built with HOFFSET on the idlc structs above, so a recording's
+# tables can never disagree with the messages (tests/unit/recorder checks sizes and offsets).
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_program(EXO_IDL_PYTHON NAMES python3 HINTS /usr/bin REQUIRED)
+set(hdf5_types_out ${CMAKE_CURRENT_BINARY_DIR}/hdf5)
+add_custom_command(
+  OUTPUT ${hdf5_types_out}/exo_hdf5_types.hpp ${hdf5_types_out}/exo_hdf5_types.cpp
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${hdf5_types_out}
+  COMMAND ${EXO_IDL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/gen_hdf5_types.py ${CMAKE_CURRENT_SOURCE_DIR}/exo.idl
+          ${hdf5_types_out}/exo_hdf5_types.hpp ${hdf5_types_out}/exo_hdf5_types.cpp
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/exo.idl ${CMAKE_CURRENT_SOURCE_DIR}/gen_hdf5_types.py
+  COMMENT "gen_hdf5_types.py exo.idl"
+  VERBATIM)
+add_library(exo_hdf5_types STATIC ${hdf5_types_out}/exo_hdf5_types.cpp)
+target_include_directories(exo_hdf5_types PUBLIC ${hdf5_types_out})
+target_link_libraries(exo_hdf5_types PUBLIC exo_messages hdf5::hdf5 PRIVATE exo_warnings)
+target_compile_features(exo_hdf5_types PUBLIC cxx_std_20)

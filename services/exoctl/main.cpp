@@ -5,6 +5,8 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <thread>
@@ -86,6 +88,8 @@ int main(int argc, char** argv) {
   run->add_flag("--quiet", quiet, "no progress lines");
   std::vector<std::string> overrides;
   run->add_option("--set", overrides, "override a service parameter: SERVICE.KEY=VALUE (repeatable)");
+  run->add_option("--record", run_opt.record_path, "record every topic of the run to this HDF5 file");
+
 
   auto* check = app.add_subcommand("check", "validate a manifest and every service's configuration, start nothing");
   std::string check_path;
@@ -93,6 +97,13 @@ int main(int argc, char** argv) {
 
   ClientOptions co;
   co.domain = default_domain();
+  std::string record_out, record_topics;
+  double record_s = 0;
+  auto* record = app.add_subcommand("record", "record whatever is on the domain to an HDF5 file");
+  add_client_options(record, co);
+  record->add_option("--out", record_out, "HDF5 file to write")->required();
+  record->add_option("--topics", record_topics, "comma-separated topics (default: every topic of the QoS profile)");
+  record->add_option("--duration", record_s, "seconds to record (default: until Ctrl-C)")->check(CLI::NonNegativeNumber);
   double wait_s = 1.5;
   auto* status = app.add_subcommand("status", "list the services alive on the domain, from their heartbeats");
   add_client_options(status, co);
@@ -147,6 +158,26 @@ int main(int argc, char** argv) {
       }
       run_opt.progress = !quiet;
       return exo::ctl::run_manifest(*mm, run_opt);
+    }
+    if (*record) {
+      // The recorder is its own process (services/recorder); exoctl only hands over.
+      std::error_code ec;
+      const auto dir = std::filesystem::read_symlink("/proc/self/exe", ec).parent_path();
+      std::vector<std::string> args = {(dir / "recorder").string(), "--out", record_out, "--domain",
+                                       std::to_string(co.domain), "--dds", co.vendor, "--iface", co.interface_name};
+      auto add = [&](const char* option, const std::string& value) {
+        args.emplace_back(option);
+        args.push_back(value);
+      };
+      if (!co.qos_path.empty()) add("--qos", co.qos_path);
+      if (!record_topics.empty()) add("--topics", record_topics);
+      if (record_s > 0) add("--duration", std::to_string(record_s));
+      std::vector<char*> argv_c;
+      for (auto& a : args) argv_c.push_back(a.data());
+      argv_c.push_back(nullptr);
+      execv(argv_c[0], argv_c.data());
+      std::cerr << "exoctl: cannot execute " << args[0] << ": " << std::strerror(errno) << "\n";
+      return 1;
     }
     Client client(co);
     if (*status) {

@@ -21,6 +21,7 @@ struct ServiceSpec {
   std::string host;
   std::string dds = "cyclone";
   std::vector<std::pair<std::string, std::string>> params;  // in manifest order
+  std::vector<std::string> extra_args;  // options of its own (exoctl's recorder), after the params
   bool restart_on_failure = false;
   double restart_delay_s = 1.0;
   int line = 0;

@@ -68,6 +68,7 @@ std::vector<std::string> service_argv(const Manifest& m, const ServiceSpec& s, c
     a.push_back("-p");
     a.push_back(k + "=" + v);
   }
+  a.insert(a.end(), s.extra_args.begin(), s.extra_args.end());
   return a;
 }
 
@@ -128,7 +129,10 @@ int check_services(const Manifest& m, const std::vector<const ServiceSpec*>& ser
     waitpid(pid, &status, 0);
     const int code = decode_status(status);
     if (code != 0) {
-      std::cerr << m.path << ":" << s->line << ": service " << s->name << ": configuration refused (exit " << code << ")\n";
+      if (s->line > 0)
+        std::cerr << m.path << ":" << s->line << ": service " << s->name << ": configuration refused (exit " << code << ")\n";
+      else
+        std::cerr << "exoctl: " << s->name << ": configuration refused (exit " << code << ")\n";
       ++failures;
     }
   }
@@ -143,6 +147,18 @@ int run_manifest(const Manifest& m, const RunOptions& o) {
     std::cerr << "exoctl: no service of " << m.path << " runs on host '" << o.host << "'\n";
     return 2;
   }
+  // The recorder is exoctl's own observer, not a service of the manifest: it starts first and
+  // stops last, so that it holds every sample of the run it received.
+  ServiceSpec recorder_spec;
+  if (!o.record_path.empty()) {
+    recorder_spec.name = "recorder";
+    recorder_spec.executable = "recorder";
+    recorder_spec.host = selected.front()->host;
+    recorder_spec.extra_args = {"--out", o.record_path, "--manifest", m.path};
+    selected.insert(selected.begin(), &recorder_spec);
+  }
+  // Every service (and the recorder: an existing or unwritable file) checks its configuration
+  // first, so that nothing starts if any is wrong.
   if (check_services(m, selected, o) != 0) {
     std::cerr << "exoctl: nothing started\n";
     return 2;
@@ -167,7 +183,9 @@ int run_manifest(const Manifest& m, const RunOptions& o) {
   sigaction(SIGTERM, &sa, nullptr);
 
   std::vector<std::string> all_names;
-  for (const auto& s : m.services) all_names.push_back(s.name);
+  for (const ServiceSpec* s : selected) all_names.push_back(s->name);
+  for (const auto& s : m.services)
+    if (std::find(all_names.begin(), all_names.end(), s.name) == all_names.end()) all_names.push_back(s.name);
   std::vector<Child> children;
   for (const ServiceSpec* s : selected) {
     Child c;
@@ -279,16 +297,19 @@ int run_manifest(const Manifest& m, const RunOptions& o) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
 
-  // Stop: every service at once (each finishes its cycle and writes its statistics).
+  // Stop: every service at once (each finishes its cycle and writes its statistics), then the
+  // recorder, once nothing is left to record.
+  auto is_recorder = [&](const Child& c) { return c.spec == &recorder_spec; };
+  for (const bool recorders : {false, true}) {
   for (auto& c : children)
-    if (c.running) {
+    if (c.running && is_recorder(c) == recorders) {
       c.stopped_by_us = true;
       kill(c.pid, SIGTERM);
     }
   const int64_t kill_at = rt::mono_ns() + 5'000'000'000LL;
-  while (std::any_of(children.begin(), children.end(), [](const Child& c) { return c.running; })) {
+  while (std::any_of(children.begin(), children.end(), [&](const Child& c) { return c.running && is_recorder(c) == recorders; })) {
     for (auto& c : children) {
-      if (!c.running) continue;
+      if (!c.running || is_recorder(c) != recorders) continue;
       int status = 0;
       if (waitpid(c.pid, &status, WNOHANG) == c.pid) {
         c.running = false;
@@ -300,6 +321,7 @@ int run_manifest(const Manifest& m, const RunOptions& o) {
       }
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
   }
 
   // The report.
@@ -327,7 +349,8 @@ int run_manifest(const Manifest& m, const RunOptions& o) {
                         {"restarts", c.restarts}});
     if (stats.is_null()) continue;
     per_service[c.spec->name] = stats;
-    if (stats.contains("readers"))
+    // The recorder's readers observe the same streams: counting them would count misses twice.
+    if (stats.contains("readers") && !is_recorder(c))
       for (const auto& [topic, r] : stats["readers"].items()) {
         deadline[topic] = deadline.value(topic, 0) + r.value("deadline_misses", 0);
         gaps[topic] = gaps.value(topic, 0) + r.value("sequence_gaps", 0);
@@ -335,6 +358,7 @@ int run_manifest(const Manifest& m, const RunOptions& o) {
     cpu_s += stats.value("cpu_s", 0.0);
     wall_s = std::max(wall_s, stats.value("uptime_s", 0.0));
     if (stats.contains("device")) device = stats["device"];
+    if (is_recorder(c)) report["recording"] = {{"file", o.record_path}, {"statistics", stats}};
   }
   report["services"] = services;
   report["deadline_misses"] = deadline;
@@ -432,6 +456,11 @@ void print_summary(const nlohmann::json& r, std::ostream& out) {
     for (const auto& e : t)
       out << "  " << std::setw(7) << e.value("time_s", 0.0) << " s  torque " << (e.value("motor_on", false) ? "on " : "off")
           << "  " << e.value("trips", "") << "\n";
+  }
+  if (r.contains("recording")) {
+    const auto& st = r["recording"].value("statistics", nlohmann::json::object());
+    out << "recording:   " << r["recording"].value("file", "") << ", " << st.value("rows_total", 0) << " rows, "
+        << st.value("ring_overflows_total", 0) << " ring overflows\n";
   }
   out << "services:\n";
   const nlohmann::json services = r.value("services", nlohmann::json::array());

@@ -18,6 +18,7 @@ struct RunOptions {
   std::string work_dir;     // statistics files; default a new /tmp/exoctl-run-XXXXXX
   double startup_timeout_s = 30.0;
   bool progress = true;
+  std::string record_path;  // also run a recorder writing every topic to this HDF5 file
 };
 
 int run_manifest(const Manifest& manifest, const RunOptions& options);
