@@ -92,6 +92,9 @@ pid_t spawn(const std::vector<std::string>& argv) {
   return pid;
 }
 
+// The device of a manifest (simulator or hardware gateway) is the loop's clock.
+bool is_device(const ServiceSpec& s) { return s.executable == "exo-sim" || s.executable == "exo-gateway"; }
+
 int decode_status(int status) {
   if (WIFEXITED(status)) return WEXITSTATUS(status);
   if (WIFSIGNALED(status)) return -WTERMSIG(status);
@@ -193,7 +196,7 @@ int run_manifest(const Manifest& m, const RunOptions& o) {
     const HostSpec& host = *std::find_if(m.hosts.begin(), m.hosts.end(), [&](const HostSpec& h) { return h.name == s->host; });
     // The clock of the loop waits for every other service; the others only for their matches.
     std::vector<std::string> peers;
-    if (s->executable == "exo-sim")
+    if (is_device(*s))
       for (const auto& n : all_names) if (n != s->name) peers.push_back(n);
     c.argv = service_argv(m, *s, host, o, work + "/" + s->name + ".json", peers);
     children.push_back(std::move(c));
@@ -288,7 +291,7 @@ int run_manifest(const Manifest& m, const RunOptions& o) {
       const auto st = client.statuses();
       exo_SafetyState ss{};
       const bool have = client.safety_state(ss);
-      auto sim = std::find_if(children.begin(), children.end(), [](const Child& c) { return c.spec->executable == "exo-sim"; });
+      auto sim = std::find_if(children.begin(), children.end(), [](const Child& c) { return is_device(*c.spec); });
       std::cout << "exoctl: t=" << std::fixed << std::setprecision(1) << static_cast<double>(now - active_ns) * 1e-9 << " s";
       if (sim != children.end() && st.count(sim->spec->name))
         std::cout << "  cycles " << st.at(sim->spec->name).cycles << " (" << std::setprecision(0) << st.at(sim->spec->name).rate_hz << " Hz)";
@@ -373,11 +376,11 @@ int run_manifest(const Manifest& m, const RunOptions& o) {
     report["tracking_rmse_deg"] = device["tracking_rmse_deg"];
     report["watchdog"] = device["watchdog"];
     report["loop_mode"] = device["mode"];
-    const nlohmann::json& sim = per_service[std::find_if(children.begin(), children.end(), [](const Child& c) {
-                                                 return c.spec->executable == "exo-sim";
-                                               })->spec->name];
-    report["loop_lateness_us"] = sim["lateness_us"];
-    report["loop_compute_us"] = sim["compute_us"];
+    const auto dev = std::find_if(children.begin(), children.end(), [](const Child& c) { return is_device(*c.spec); });
+    const nlohmann::json sim = dev != children.end() ? per_service.value(dev->spec->name, nlohmann::json::object())
+                                                     : nlohmann::json::object();
+    report["loop_lateness_us"] = sim.value("lateness_us", nlohmann::json::object());
+    report["loop_compute_us"] = sim.value("compute_us", nlohmann::json::object());
     if (sim.contains("human_torque_rms_nm")) report["human_torque_rms_nm"] = sim["human_torque_rms_nm"];
   } else {
     report["duration_s"] = 0;

@@ -1,5 +1,6 @@
 #include "exo/device/device_node.hpp"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -72,7 +73,7 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
       });
 
   if (!svc.wait_until_ready()) return {{"error", "start-up failed"}};
-  rt::log_info("{}: loop starts ({}), {}", svc.name(), opt.lockstep ? "lock-step" : "real time",
+  rt::log_info("{}: loop starts ({}), {}", svc.name(), opt.lockstep ? "lock-step" : (device.paced() ? "paced by the device" : "real time"),
                svc.apply_realtime());
 
   TripLog trip_log;
@@ -84,6 +85,8 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
   uint32_t last_trips = ~0u;
   int64_t last_valid_command_ns = 0;
   uint64_t lockstep_timeouts = 0;
+  bool device_stopped = false;  // a paced device ended the loop (closed, failed, timed out)
+  int64_t last_wake = 0;
 
   const int64_t start = rt::mono_ns();
   const int64_t start_realtime = rt::realtime_ns();
@@ -100,6 +103,15 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
         });
         if (!got) ++lockstep_timeouts;
       }
+    } else if (device.paced()) {
+      if (!device.wait_cycle(opt.paced_timeout_ns)) {
+        device_stopped = true;
+        break;
+      }
+      // Lateness of a paced loop: how far the sample's arrival is from the nominal period.
+      const int64_t woke = rt::mono_ns();
+      if (k > 1) svc.stats().lateness.record_ns(std::max<int64_t>(0, (woke - last_wake) - opt.period_ns));
+      last_wake = woke;
     } else {
       next += opt.period_ns;
       rt::sleep_until_mono(next);
@@ -181,6 +193,8 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
                       {"commands_received", commands_received.load()},
                       {"commands_in_time", commands_early.load()},
                       {"lockstep_timeouts", lockstep_timeouts},
+                      {"paced", device.paced()},
+                      {"stopped_by_device", device_stopped},
                       {"e2e_latency_us", {{"p50", e2e.quantile_us(0.5)},
                                           {"p99", e2e.quantile_us(0.99)},
                                           {"max", static_cast<double>(e2e.max_ns()) / 1000.0},

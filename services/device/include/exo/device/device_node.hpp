@@ -24,12 +24,18 @@ class Device {
   // Applies `command` for one cycle and fills the sensor samples of the cycle's end. The node
   // sets the sequence numbers and time stamps.
   virtual void cycle(const Command& command, exo_JointState& joint, exo_EmgFrame& emg) noexcept = 0;
+  // A paced device (a hardware gateway) is the loop's clock itself: the node then calls
+  // wait_cycle() instead of sleeping to its own 1 ms timer. wait_cycle() blocks until the
+  // device's next sample is there; false (timeout, closed or failed device) ends the loop.
+  virtual bool paced() const { return false; }
+  virtual bool wait_cycle(int64_t /*timeout_ns*/) noexcept { return true; }
 };
 
 struct DeviceNodeOptions {
   bool lockstep = false;
   int64_t lockstep_timeout_ns = 100'000'000;
   int64_t period_ns = 1'000'000;
+  int64_t paced_timeout_ns = 100'000'000;  // paced device: no sample for this long ends the loop
   double duration_s = 0.0;  // 0 = until stopped
   WatchdogParams watchdog;
 };
