@@ -2,6 +2,7 @@
 // same device node as the simulator (services/device): the same topics, QoS and watchdog. The
 // board is the loop's clock: the node waits for each sensor frame (Device::paced) instead of
 // running its own 1 ms timer; each cycle answers the newest sensor frame with a command frame.
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -79,7 +80,12 @@ class GatewayDevice final : public exo::device::Device {
       : svc_(svc), link_(fd), cfg_(cfg) {
     const double tau = 1.0 / (2.0 * M_PI * cfg.velocity_cutoff_hz);
     alpha_ = 1e-3 / (tau + 1e-3);
+    svc_.set_detail_provider([this] { return detail(); });
   }
+  // The heartbeat thread outlives this object: take the provider back first.
+  ~GatewayDevice() override { svc_.set_detail_provider(nullptr); }
+  GatewayDevice(const GatewayDevice&) = delete;
+  GatewayDevice& operator=(const GatewayDevice&) = delete;
 
   bool paced() const override { return true; }
 
@@ -124,15 +130,18 @@ class GatewayDevice final : public exo::device::Device {
       em.raw_mv[i] = static_cast<float>(s.emg_mv[static_cast<size_t>(i)]);
     em.channel_count = exo::link::kEmgChannels;
     if (s.status & exo::link::kStatusFaultMask) ++fault_frames_;
-    // Heartbeat detail once a second (one small allocation a second, outside the 1 ms budget).
-    if (++cycles_ % 1000 == 0) svc_.set_detail(detail());
+    // Counters for the heartbeat's detail text, which the heartbeat thread formats.
+    const auto& p = link_.parser_stats();
+    shown_frames_.store(p.frames_ok, std::memory_order_relaxed);
+    shown_crc_.store(p.crc_errors, std::memory_order_relaxed);
+    shown_framing_.store(p.errors() - p.crc_errors, std::memory_order_relaxed);
+    shown_discarded_.store(p.bytes_discarded, std::memory_order_relaxed);
   }
 
   std::string detail() const {
-    const auto& p = link_.parser_stats();
-    return "link: " + std::to_string(p.frames_ok) + " frames, " + std::to_string(p.crc_errors) +
-           " crc errors, " + std::to_string(p.errors() - p.crc_errors) + " framing errors, " +
-           std::to_string(p.bytes_discarded) + " bytes discarded";
+    return "link: " + std::to_string(shown_frames_.load()) + " frames, " + std::to_string(shown_crc_.load()) +
+           " crc errors, " + std::to_string(shown_framing_.load()) + " framing errors, " +
+           std::to_string(shown_discarded_.load()) + " bytes discarded";
   }
 
   nlohmann::json stats() const {
@@ -182,7 +191,7 @@ class GatewayDevice final : public exo::device::Device {
   double prev_angle_ = 0.0;
   uint32_t prev_board_time_us_ = 0;
   double velocity_ = 0.0;
-  uint64_t cycles_ = 0;
+  std::atomic<uint64_t> shown_frames_{0}, shown_crc_{0}, shown_framing_{0}, shown_discarded_{0};
   uint64_t commands_refused_ = 0;
   uint64_t fault_frames_ = 0;
   std::optional<exo::gateway::LinkEvent> end_;

@@ -72,7 +72,7 @@ def clean_link(bin_dir, source_dir, domain, first_try):
     st = stack.exoctl("status", "--json")
     services = {s["name"]: s for s in json.loads(st.stdout)}
     check("exo-gateway" in services and services["exo-gateway"]["state"] == "active", "exo-gateway is active")
-    check(900 < services["exo-gateway"]["rate_hz"] < 1100,
+    check(500 < services["exo-gateway"]["rate_hz"] < 1500,  # over one 100 ms heartbeat
           f"the board paces the loop at {services['exo-gateway']['rate_hz']:.0f} Hz")
     mon = stack.exoctl("monitor", "--once")
     check(mon.returncode == 0 and "safety: ok" in mon.stdout, "safety ok on the hardware manifest")

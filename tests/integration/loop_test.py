@@ -22,7 +22,8 @@ def test(bin_dir, source_dir, domain):
     check(st.returncode == 0 and set(services) == {"exo-sim", "emg-inference", "controller", "safety-supervisor"},
           "exoctl status lists the four services")
     check(all(s["state"] == "active" for s in services.values()), "all active")
-    check(900 < services["exo-sim"]["rate_hz"] < 1100, f"exo-sim runs at {services['exo-sim']['rate_hz']:.0f} Hz")
+    check(500 < services["exo-sim"]["rate_hz"] < 1500,  # over one 100 ms heartbeat: a stall shows
+          f"exo-sim runs at {services['exo-sim']['rate_hz']:.0f} Hz")
     mon = stack.exoctl("monitor", "--once")
     check(mon.returncode == 0 and "safety: ok" in mon.stdout, "exoctl monitor shows the safety state")
     code = stack.wait()

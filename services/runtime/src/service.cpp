@@ -190,6 +190,11 @@ void Service::set_detail(const std::string& detail) {
   detail_ = detail;
 }
 
+void Service::set_detail_provider(std::function<std::string()> provider) {
+  std::lock_guard lk(mu_);
+  detail_provider_ = std::move(provider);
+}
+
 std::map<std::string, PeerInfo> Service::peers() const {
   std::lock_guard lk(mu_);
   return peers_;
@@ -236,6 +241,7 @@ void Service::heartbeat_loop() {
     s.cpu_percent = dt > 0 ? 100.0 * (cpu - last_cpu) / dt : 0.0;
     {
       std::lock_guard lk(mu_);
+      if (detail_provider_) detail_ = detail_provider_();
       set_string(s.detail, detail_);
     }
     status_writer_.write(s);

@@ -12,6 +12,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -140,6 +141,9 @@ class Service {
   void set_lifecycle(uint8_t state);
   uint8_t lifecycle() const { return lifecycle_.load(); }
   void set_detail(const std::string& detail);
+  // Called by the heartbeat thread at every beat to make the detail text, so that a 1 kHz loop
+  // only publishes counters (atomics) and never formats, allocates or locks.
+  void set_detail_provider(std::function<std::string()> provider);
 
   // Starts the heartbeat thread (service/status at heartbeat_hz).
   void start_heartbeat();
@@ -176,6 +180,7 @@ class Service {
   std::atomic<uint8_t> lifecycle_{exo_kLifecycleUnconfigured};
   mutable std::mutex mu_;  // heartbeat bookkeeping only: never taken on the 1 kHz path
   std::string detail_;
+  std::function<std::string()> detail_provider_;
   std::map<std::string, PeerInfo> peers_;
   std::vector<std::shared_ptr<const ReaderTelemetry>> readers_;
   std::vector<RawReader*> required_readers_;
