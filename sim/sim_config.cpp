@@ -15,7 +15,8 @@ std::optional<SimConfig> from_params(const std::vector<std::string>& params,
                                      "emg_amplitude_mv", "inject_fault", "inject_at_s", "actuator",
                                      "initial_stiffness_nm_per_rad", "subject", "scenario",
                                      "calibration_cycle_s", "calibration_trials_per_level", "calibration_mvc",
-                                     "stand_up_repetitions", "stand_up_duration_s", "stop_after_s", "exoskeleton"};
+                                     "stand_up_repetitions", "stand_up_duration_s", "stop_after_s", "exoskeleton",
+                                     "electromechanical_delay_ms"};
   for (auto& n : device::node_param_names(true)) known.push_back(n);
   const size_t before = errors.size();
   auto kv = rt::parse_params(params, known, errors);
@@ -86,6 +87,9 @@ std::optional<SimConfig> from_params(const std::vector<std::string>& params,
   if (number_param(kv, "height_m", 1.2, 2.2, v, errors)) c.plant.subject.height_m = v;
   if (number_param(kv, "seed", 0, 1e15, v, errors)) c.plant.emg.seed = static_cast<uint64_t>(v);
   if (number_param(kv, "emg_noise_mv", 0, 10, v, errors)) c.plant.emg.sensor_noise_mv = v;
+  // How long the EMG leads the wearer's torque in walking (0 = simultaneous).
+  if (number_param(kv, "electromechanical_delay_ms", 0, 200, v, errors))
+    c.plant.wearer.electromechanical_delay_s = v / 1000.0;
   if (number_param(kv, "emg_amplitude_mv", 0, 100, v, errors))
     c.plant.emg.amplitude_mv.fill(v);
   if (auto it = kv.find("inject_fault"); it != kv.end()) {

@@ -112,6 +112,7 @@ nlohmann::json estimate_tracking(const std::string& recording, double skip_s) {
     first = std::min<uint64_t>(first, j.source_seq);
   }
   std::vector<double> xs, ys;
+  std::vector<uint64_t> seqs;
   double sq = 0, lo = 1e300, hi = -1e300;
   size_t invalid = 0;
   for (size_t i = 0; i < est.rows(); ++i) {
@@ -124,15 +125,28 @@ nlohmann::json estimate_tracking(const std::string& recording, double skip_s) {
     }
     const double x = e.torque_nm, y = it->second;
     sq += (x - y) * (x - y);
-    xs.push_back(x), ys.push_back(y);
+    xs.push_back(x), ys.push_back(y), seqs.push_back(e.source_seq);
     lo = std::min(lo, y), hi = std::max(hi, y);
   }
   const size_t n = xs.size();
   if (n < 2) return {{"samples", n}, {"invalid", invalid}};
   const double rmse = std::sqrt(sq / static_cast<double>(n));
+  // How far the estimate runs ahead of the torque (the wearer's electromechanical delay less the
+  // chain's filter lag; negative: behind): the shift, in samples of 1 ms, of the best match.
+  int lead = 0;
+  double best = -2.0;
+  for (int shift = -100; shift <= 150; ++shift) {
+    std::vector<double> a, b;
+    for (size_t i = 0; i < n; ++i)
+      if (const auto it = truth.find(seqs[i] + static_cast<uint64_t>(static_cast<int64_t>(shift))); it != truth.end())
+        a.push_back(xs[i]), b.push_back(it->second);
+    if (a.size() < 2) continue;
+    if (const double r = pearson(a, b); r > best) best = r, lead = shift;
+  }
   return {{"samples", n},         {"invalid", invalid},
           {"rmse_nm", rmse},      {"nrmse_percent", hi > lo ? 100.0 * rmse / (hi - lo) : 0.0},
           {"correlation", pearson(xs, ys)},
+          {"lead_ms", lead},      {"correlation_at_lead", best},
           {"true_range_nm", {lo, hi}}};
 }
 
@@ -171,7 +185,8 @@ int walking_check(const ExperimentOptions& o, const fs::path& out, const std::st
     const auto& t = w["estimate_vs_true_torque"];
     std::cout << "walking: estimated vs true muscle torque over " << t["samples"].get<size_t>() << " samples: RMSE "
               << fmt(t["rmse_nm"], 2) << " N m, NRMSE " << fmt(t["nrmse_percent"], 2) << " %, r "
-              << fmt(t["correlation"], 4) << " (true torque " << fmt(t["true_range_nm"][0], 1) << " .. "
+              << fmt(t["correlation"], 4) << "; it leads the torque by " << t["lead_ms"].get<int>() << " ms (r "
+              << fmt(t["correlation_at_lead"], 4) << " there) (true torque " << fmt(t["true_range_nm"][0], 1) << " .. "
               << fmt(t["true_range_nm"][1], 1) << " N m)\n";
   }
   return rc;

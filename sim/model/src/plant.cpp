@@ -269,6 +269,11 @@ std::vector<std::string> validate(const PlantParams& p) {
          "wearer.hold_angle_rad must lie within [leg.min_angle_rad, leg.max_angle_rad]");
   nonneg(p.wearer.hold_kp_nm_per_rad, "wearer.hold_kp_nm_per_rad");
   nonneg(p.wearer.hold_kd_nm_s_per_rad, "wearer.hold_kd_nm_s_per_rad");
+  append(e,
+         !(finite(p.wearer.electromechanical_delay_s) && p.wearer.electromechanical_delay_s >= 0.0 &&
+           p.wearer.electromechanical_delay_s <= 0.2),
+         "wearer.electromechanical_delay_s must be in [0, 0.2] s, got " +
+             num(p.wearer.electromechanical_delay_s));
 
   append(e, !(finite(p.gait.speed_kmh) && p.gait.speed_kmh > 0.0 && p.gait.speed_kmh <= 8.0),
          "gait.speed_kmh must be in (0, 8] km/h (walking), got " + num(p.gait.speed_kmh));
@@ -665,6 +670,10 @@ PlantOutput Plant::step(const PlantInput& input, PlantState& s) const noexcept {
   const double t0 = s.time_s(p.dt_s);
   const double q0 = s.knee_angle_rad, qd0 = s.knee_velocity_rad_s;
   double tau_ff = 0.0, tau_human = 0.0, tau_external = 0.0;
+  // The drive the EMG shows (WearerParams::electromechanical_delay_s) and the pose it is solved
+  // at; NaN = the drive acting now.
+  double emg_demand = std::numeric_limits<double>::quiet_NaN();
+  double emg_pose_angle = q0, emg_pose_velocity = qd0;
   // Wearer's internal model: own shank + foot only, NOT the exoskeleton (Chen eq. 17 knee row
   // with the thigh still): tau = I_h qdd + b qd - m_h g l_h sin(thigh - q).
   auto human_inverse_dynamics = [&](double q, double qd, double qdd) noexcept {
@@ -689,8 +698,18 @@ PlantOutput Plant::step(const PlantInput& input, PlantState& s) const noexcept {
       tau_external = p.gait.stance_knee_moment_nm(r.phase, p.subject.body_mass_kg);
       tau_ff = human_inverse_dynamics(r.angle_rad, r.velocity_rad_s, r.acceleration_rad_s2) -
                tau_external;
-      tau_human = tau_ff + wp.kp_nm_per_rad * (r.angle_rad - q0) +
-                  wp.kd_nm_s_per_rad * (r.velocity_rad_s - qd0);
+      const double feedback = wp.kp_nm_per_rad * (r.angle_rad - q0) +
+                              wp.kd_nm_s_per_rad * (r.velocity_rad_s - qd0);
+      tau_human = tau_ff + feedback;
+      if (wp.electromechanical_delay_s > 0.0) {
+        const GaitReference ahead = gait_reference(p.gait, t0 + wp.electromechanical_delay_s);
+        emg_demand = human_inverse_dynamics(ahead.angle_rad, ahead.velocity_rad_s,
+                                            ahead.acceleration_rad_s2) -
+                     p.gait.stance_knee_moment_nm(ahead.phase, p.subject.body_mass_kg) + feedback;
+        // The pose the planned drive will act at: the trajectory then, off it as much as now.
+        emg_pose_angle = ahead.angle_rad + (q0 - r.angle_rad);
+        emg_pose_velocity = ahead.velocity_rad_s + (qd0 - r.velocity_rad_s);
+      }
       break;
     }
     case WearerMode::Hold:
@@ -716,6 +735,15 @@ PlantOutput Plant::step(const PlantInput& input, PlantState& s) const noexcept {
                          co_contraction);
     tau_human = drive.torque_nm;
     if (drive.saturated) out.human_torque_saturated = true;
+  }
+  // The drive whose EMG this step shows: the one acting now, or the one planned for later.
+  double tau_emg = tau_human;
+  Drive emg_drive = drive;
+  if (finite(emg_demand)) {
+    tau_emg = std::clamp(emg_demand, -wp.max_torque_nm, wp.max_torque_nm);
+    if (p.muscles)
+      emg_drive = muscle_drive(tau_emg, emg_pose_angle, emg_pose_velocity, Contraction::None,
+                               co_contraction);
   }
 
   // Reference deflection: inverse of the static spring characteristic (SEA: linear, then the
@@ -893,11 +921,11 @@ PlantOutput Plant::step(const PlantInput& input, PlantState& s) const noexcept {
   //    extensors VM, VL from -tau_human > 0; flexors BF, ST from tau_human > 0; plus baseline
   //    (with PlantParams::muscles: the excitations solved above).
   const double base = co_contraction;
-  const double extension_demand = std::max(0.0, -tau_human) / wp.max_torque_nm;
-  const double flexion_demand = std::max(0.0, tau_human) / wp.max_torque_nm;
-  const double a_ext = p.muscles ? drive.extensor
+  const double extension_demand = std::max(0.0, -tau_emg) / wp.max_torque_nm;
+  const double flexion_demand = std::max(0.0, tau_emg) / wp.max_torque_nm;
+  const double a_ext = p.muscles ? emg_drive.extensor
                                  : std::clamp(base + (1.0 - base) * extension_demand, 0.0, 1.0);
-  const double a_flex = p.muscles ? drive.flexor
+  const double a_flex = p.muscles ? emg_drive.flexor
                                   : std::clamp(base + (1.0 - base) * flexion_demand, 0.0, 1.0);
   out.activation = {a_ext, a_ext, a_flex, a_flex};
 

@@ -77,7 +77,9 @@ TEST(MuscleDrive, HoldTorqueIsTheModelsTorqueOfTheReportedExcitations) {
 }
 
 TEST(MuscleDrive, GaitTorqueIsTheModelsTorqueOfTheReportedExcitations) {
-  const PlantParams p = with_muscles(WearerMode::Gait);
+  // EMG and torque at the same instant (electromechanical_delay_test covers the delay).
+  PlantParams p = with_muscles(WearerMode::Gait);
+  p.wearer.electromechanical_delay_s = 0.0;
   const Plant plant(p);
   PlantState s = plant.initial_state();
   int saturated = 0;

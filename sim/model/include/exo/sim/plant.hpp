@@ -196,6 +196,17 @@ struct WearerParams {
   double hold_angle_rad = 45.0 * kDegToRad;
   double hold_kp_nm_per_rad = 2000.0;
   double hold_kd_nm_s_per_rad = 60.0;
+  // Electromechanical delay: the EMG shows the muscles' excitation this long before the torque
+  // it makes acts on the knee (Chen Sec. VI: "the physiological lower limb electromechanical
+  // delay (55.5 ms)"). In Gait mode the wearer's drive is planned ahead: the torque acting now is
+  // the feed-forward of the trajectory now plus the PD on the error now, and the EMG now is that
+  // of the drive which acts electromechanical_delay_s later, the feed-forward of the trajectory
+  // then plus the same PD. The PD stands for the leg's impedance around the planned motion
+  // (muscle stiffness, short-latency reflexes) and is not delayed: a 55 ms delay in a PD of
+  // these gains makes the leg oscillate. With a protocol (ScenarioInput), whose trajectory the
+  // wearer does not know ahead, and in the other modes, EMG and torque are simultaneous.
+  // 0 = simultaneous in every mode.
+  double electromechanical_delay_s = 0.0555;
 };
 
 // Treadmill gait. The knee trajectory is a 6-harmonic Fourier series fitted (least squares, 0.3 deg
