@@ -128,6 +128,18 @@ class SimDevice final : public exo::device::Device {
       }
     }
   }
+  bool next_emg(exo_EmgFrame& e) noexcept override {
+    if (finished()) return false;
+    exo::sim::ScenarioInput scenario;
+    if (protocol_) scenario = protocol_->at(state_.time_s(plant_.params().dt_s)).scenario;
+    const exo::sim::PreparedWearer& w = plant_.prepare_wearer(scenario, state_);
+    for (int i = 0; i < exo::sim::kEmgChannels; ++i) e.raw_mv[i] = w.emg_raw_mv[static_cast<size_t>(i)];
+    e.channel_count = exo::sim::kEmgChannels;
+    if (fault_.kind == exo::simcfg::FaultKind::NanEmg && fault_.cycle != 0 && state_.step_count + 1 == fault_.cycle)
+      e.raw_mv[0] = std::numeric_limits<float>::quiet_NaN();
+    return true;
+  }
+
   double human_torque_rms_nm() const {
     return steps_ ? std::sqrt(human_torque_sq_ / static_cast<double>(steps_)) : 0.0;
   }

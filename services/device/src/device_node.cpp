@@ -122,7 +122,8 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
 
   TripLog trip_log;
   exo_JointState joint{};
-  exo_EmgFrame emg{};
+  exo_EmgFrame emg{}, next_emg{};
+  uint64_t emg_sent_ahead = 0;  // the cycle whose EMG next_emg() gave and the node sent
   uint64_t commands_applied = 0;
   double tracking_sq_sum = 0.0;
   uint64_t tracking_n = 0;
@@ -230,8 +231,18 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
     emg.source_seq = k;
     emg.source_stamp_ns = stamp;
     published_seq.store(k, std::memory_order_release);
+    // The EMG first: the estimate made from it is the longer way to the controller, which
+    // answers the joint state once both have arrived. In lock-step, a device that makes the
+    // next cycle's EMG ahead sends it right after this joint state, so the next estimate is made
+    // while the controller answers this sample.
+    if (emg_sent_ahead != k) emg_writer.write(emg);
     joint_writer.write(joint);
-    emg_writer.write(emg);
+    if (opt.lockstep && device.next_emg(next_emg)) {
+      next_emg.source_seq = k + 1;
+      next_emg.source_stamp_ns = rt::mono_ns();
+      emg_writer.write(next_emg);
+      emg_sent_ahead = k + 1;
+    }
     svc.stats().compute.record_ns(rt::mono_ns() - now);
     svc.stats().cycles.fetch_add(1, std::memory_order_relaxed);
   }

@@ -611,55 +611,34 @@ double Plant::mechanical_energy_j(const PlantState& s) const noexcept {
 }
 
 // ---------------------------------------------------------------------------------------------
-PlantOutput Plant::step(const PlantInput& input, PlantState& s) const noexcept {
+bool Plant::valid_scenario(const ScenarioInput& sc) noexcept {
+  return sc.active && finite(sc.thigh_angle_rad) && finite(sc.desired_angle_rad) &&
+         finite(sc.desired_velocity_rad_s) && finite(sc.desired_acceleration_rad_s2) &&
+         finite(sc.rig_stiffness_nm_per_rad) && finite(sc.rig_equilibrium_rad) &&
+         finite(sc.rig_damping_nm_s_per_rad) && finite(sc.external_torque_nm) &&
+         finite(sc.co_contraction);
+}
+
+const PreparedWearer& Plant::prepare_wearer(const ScenarioInput& scenario, PlantState& s) const noexcept {
+  if (!(s.prepared.ready && s.prepared.step == s.step_count && s.prepared.scenario == scenario)) {
+    PreparedWearer w;
+    wearer_step(scenario, s, w);
+    w.ready = true;
+    w.step = s.step_count;
+    w.scenario = scenario;
+    s.prepared = w;
+  }
+  return s.prepared;
+}
+
+// The wearer's part of a step: their torque on the knee and the EMG of the step. It depends on
+// the state at the start of the step and the protocol, never on the actuator command (see
+// prepare_wearer).
+void Plant::wearer_step(const ScenarioInput& sc, PlantState& s, PreparedWearer& w) const noexcept {
   const PlantParams& p = params_;
-  const SeaParams& sea = p.sea;
   const LegParams& lp = p.leg;
   const WearerParams& wp = p.wearer;
-  PlantOutput out;
-
-  // 1. Input sanitising: a non-finite reference or an unknown mode is treated as torque off.
-  MotorMode mode = input.mode;
-  double torque_ref = input.torque_ref_nm;
-  if (!finite(torque_ref) || (mode != MotorMode::Off && mode != MotorMode::Torque)) {
-    out.input_rejected = true;
-    mode = MotorMode::Off;
-    torque_ref = 0.0;
-  }
-  // Elastic torque limit (Karavas Table I, 80 Nm; a VSA's own): the drive never asks for more.
-  const double max_spring_torque = max_spring_torque_nm_;
-  if (std::abs(torque_ref) > max_spring_torque) {
-    out.torque_limited = true;
-    torque_ref = std::clamp(torque_ref, -max_spring_torque, max_spring_torque);
-  }
-
-  // Stiffness mechanism: advanced over the whole step first (its servo feels no load from the
-  // spring in this model), so the sub-steps can follow the set point from sp0 to sp1 and the
-  // reference deflection is the one for where the mechanism will be at the end of the step.
-  act::MechanismMotorCommand stiffness_cmd{act::MotorCommandMode::Speed, 0.0};
-  if (input.stiffness_motor_command_valid) {
-    const act::MechanismMotorCommand& c = input.stiffness_motor_command;
-    const bool known_mode =
-        c.mode == act::MotorCommandMode::Speed || c.mode == act::MotorCommandMode::Position;
-    if (known_mode && finite(c.value)) {
-      stiffness_cmd = c;
-    } else {
-      out.stiffness_command_rejected = true;
-    }
-  }
-  act::MechanismMotorState mechanism = s.mechanism;
-  if (mechanism_) mechanism_->step(stiffness_cmd, mechanism, p.dt_s);
-  const double sp0 = s.mechanism.setpoint;
-  const double sp1 = mechanism.setpoint;
-
-  // 2. The wearer (acts once per step, zero-order hold).
-  const ScenarioInput& sc = input.scenario;
-  const bool scenario = sc.active && finite(sc.thigh_angle_rad) && finite(sc.desired_angle_rad) &&
-                        finite(sc.desired_velocity_rad_s) &&
-                        finite(sc.desired_acceleration_rad_s2) &&
-                        finite(sc.rig_stiffness_nm_per_rad) && finite(sc.rig_equilibrium_rad) &&
-                        finite(sc.rig_damping_nm_s_per_rad) && finite(sc.external_torque_nm) &&
-                        finite(sc.co_contraction);
+  const bool scenario = valid_scenario(sc);
   const double thigh = scenario ? sc.thigh_angle_rad : lp.thigh_angle_rad;
   const double rig_k = scenario ? sc.rig_stiffness_nm_per_rad : 0.0;
   const double rig_d = scenario ? sc.rig_damping_nm_s_per_rad : 0.0;
@@ -670,6 +649,7 @@ PlantOutput Plant::step(const PlantInput& input, PlantState& s) const noexcept {
   const double t0 = s.time_s(p.dt_s);
   const double q0 = s.knee_angle_rad, qd0 = s.knee_velocity_rad_s;
   double tau_ff = 0.0, tau_human = 0.0, tau_external = 0.0;
+  bool saturated = false;
   // The drive the EMG shows (WearerParams::electromechanical_delay_s) and the pose it is solved
   // at; NaN = the drive acting now.
   double emg_demand = std::numeric_limits<double>::quiet_NaN();
@@ -725,7 +705,7 @@ PlantOutput Plant::step(const PlantInput& input, PlantState& s) const noexcept {
   }
   if (!finite(tau_human)) tau_human = 0.0;
   if (std::abs(tau_human) > wp.max_torque_nm) {
-    out.human_torque_saturated = true;
+    saturated = true;
     tau_human = std::clamp(tau_human, -wp.max_torque_nm, wp.max_torque_nm);
   }
   // The muscles deliver the demand, or what they can of it.
@@ -734,7 +714,7 @@ PlantOutput Plant::step(const PlantInput& input, PlantState& s) const noexcept {
     drive = muscle_drive(tau_human, q0, qd0, scenario ? sc.contraction : Contraction::None,
                          co_contraction);
     tau_human = drive.torque_nm;
-    if (drive.saturated) out.human_torque_saturated = true;
+    if (drive.saturated) saturated = true;
   }
   // The drive whose EMG this step shows: the one acting now, or the one planned for later.
   double tau_emg = tau_human;
@@ -745,6 +725,96 @@ PlantOutput Plant::step(const PlantInput& input, PlantState& s) const noexcept {
       emg_drive = muscle_drive(tau_emg, emg_pose_angle, emg_pose_velocity, Contraction::None,
                                co_contraction);
   }
+
+  w.tau_human = tau_human;
+  w.tau_ff = tau_ff;
+  w.tau_external = tau_external;
+  w.saturated = saturated;
+
+  // 6. Muscle activations from the human torque demand (positive = flexion):
+  //    extensors VM, VL from -tau_human > 0; flexors BF, ST from tau_human > 0; plus baseline
+  //    (with PlantParams::muscles: the excitations solved above).
+  const double base = co_contraction;
+  const double extension_demand = std::max(0.0, -tau_emg) / wp.max_torque_nm;
+  const double flexion_demand = std::max(0.0, tau_emg) / wp.max_torque_nm;
+  const double a_ext = p.muscles ? emg_drive.extensor
+                                 : std::clamp(base + (1.0 - base) * extension_demand, 0.0, 1.0);
+  const double a_flex = p.muscles ? emg_drive.flexor
+                                  : std::clamp(base + (1.0 - base) * flexion_demand, 0.0, 1.0);
+  w.activation = {a_ext, a_ext, a_flex, a_flex};
+
+  // 7. Raw EMG: unit-RMS band-limited Gaussian noise (2nd-order Butterworth high pass at
+  //    band_low_hz then low pass at band_high_hz, fs = 1/dt) times amplitude * activation, plus
+  //    white sensor noise. Deterministic given emg.seed (RNG in the state).
+  for (std::size_t c = 0; c < static_cast<std::size_t>(kEmgChannels); ++c) {
+    const double white = s.normal(s.rng);
+    const double band =
+        biquad(emg_lowpass_, biquad(emg_highpass_, white, s.emg_filter[c][0]), s.emg_filter[c][1]);
+    const double sensor = s.normal(s.rng);
+    const double v = p.emg.amplitude_mv[c] * w.activation[c] * band * emg_noise_gain_ +
+                     p.emg.sensor_noise_mv * sensor;
+    w.emg_raw_mv[c] = static_cast<float>(v);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+PlantOutput Plant::step(const PlantInput& input, PlantState& s) const noexcept {
+  const PlantParams& p = params_;
+  const SeaParams& sea = p.sea;
+  const LegParams& lp = p.leg;
+  const WearerParams& wp = p.wearer;
+  PlantOutput out;
+
+  // 1. Input sanitising: a non-finite reference or an unknown mode is treated as torque off.
+  MotorMode mode = input.mode;
+  double torque_ref = input.torque_ref_nm;
+  if (!finite(torque_ref) || (mode != MotorMode::Off && mode != MotorMode::Torque)) {
+    out.input_rejected = true;
+    mode = MotorMode::Off;
+    torque_ref = 0.0;
+  }
+  // Elastic torque limit (Karavas Table I, 80 Nm; a VSA's own): the drive never asks for more.
+  const double max_spring_torque = max_spring_torque_nm_;
+  if (std::abs(torque_ref) > max_spring_torque) {
+    out.torque_limited = true;
+    torque_ref = std::clamp(torque_ref, -max_spring_torque, max_spring_torque);
+  }
+
+  // Stiffness mechanism: advanced over the whole step first (its servo feels no load from the
+  // spring in this model), so the sub-steps can follow the set point from sp0 to sp1 and the
+  // reference deflection is the one for where the mechanism will be at the end of the step.
+  act::MechanismMotorCommand stiffness_cmd{act::MotorCommandMode::Speed, 0.0};
+  if (input.stiffness_motor_command_valid) {
+    const act::MechanismMotorCommand& c = input.stiffness_motor_command;
+    const bool known_mode =
+        c.mode == act::MotorCommandMode::Speed || c.mode == act::MotorCommandMode::Position;
+    if (known_mode && finite(c.value)) {
+      stiffness_cmd = c;
+    } else {
+      out.stiffness_command_rejected = true;
+    }
+  }
+  act::MechanismMotorState mechanism = s.mechanism;
+  if (mechanism_) mechanism_->step(stiffness_cmd, mechanism, p.dt_s);
+  const double sp0 = s.mechanism.setpoint;
+  const double sp1 = mechanism.setpoint;
+
+  // 2. The wearer (acts once per step, zero-order hold): prepared ahead or made now.
+  const ScenarioInput& sc = input.scenario;
+  PreparedWearer w;
+  if (s.prepared.ready && s.prepared.step == s.step_count && s.prepared.scenario == sc)
+    w = s.prepared;
+  else
+    wearer_step(sc, s, w);
+  s.prepared.ready = false;
+  const bool scenario = valid_scenario(sc);
+  const double thigh = scenario ? sc.thigh_angle_rad : lp.thigh_angle_rad;
+  const double rig_k = scenario ? sc.rig_stiffness_nm_per_rad : 0.0;
+  const double rig_d = scenario ? sc.rig_damping_nm_s_per_rad : 0.0;
+  const double rig_eq = scenario ? sc.rig_equilibrium_rad : 0.0;
+  const double q0 = s.knee_angle_rad, qd0 = s.knee_velocity_rad_s;
+  const double tau_human = w.tau_human, tau_ff = w.tau_ff, tau_external = w.tau_external;
+  if (w.saturated) out.human_torque_saturated = true;
 
   // Reference deflection: inverse of the static spring characteristic (SEA: linear, then the
   // stop; VSA: f(sp1, .) inverted numerically, then the tangent and the stop).
@@ -917,30 +987,9 @@ PlantOutput Plant::step(const PlantInput& input, PlantState& s) const noexcept {
   }
   if (out.input_rejected) out.status = StepStatus::InputRejected;
 
-  // 6. Muscle activations from the human torque demand (positive = flexion):
-  //    extensors VM, VL from -tau_human > 0; flexors BF, ST from tau_human > 0; plus baseline
-  //    (with PlantParams::muscles: the excitations solved above).
-  const double base = co_contraction;
-  const double extension_demand = std::max(0.0, -tau_emg) / wp.max_torque_nm;
-  const double flexion_demand = std::max(0.0, tau_emg) / wp.max_torque_nm;
-  const double a_ext = p.muscles ? emg_drive.extensor
-                                 : std::clamp(base + (1.0 - base) * extension_demand, 0.0, 1.0);
-  const double a_flex = p.muscles ? emg_drive.flexor
-                                  : std::clamp(base + (1.0 - base) * flexion_demand, 0.0, 1.0);
-  out.activation = {a_ext, a_ext, a_flex, a_flex};
-
-  // 7. Raw EMG: unit-RMS band-limited Gaussian noise (2nd-order Butterworth high pass at
-  //    band_low_hz then low pass at band_high_hz, fs = 1/dt) times amplitude * activation, plus
-  //    white sensor noise. Deterministic given emg.seed (RNG in the state).
-  for (std::size_t c = 0; c < static_cast<std::size_t>(kEmgChannels); ++c) {
-    const double w = s.normal(s.rng);
-    const double band =
-        biquad(emg_lowpass_, biquad(emg_highpass_, w, s.emg_filter[c][0]), s.emg_filter[c][1]);
-    const double sensor = s.normal(s.rng);
-    const double v = p.emg.amplitude_mv[c] * out.activation[c] * band * emg_noise_gain_ +
-                     p.emg.sensor_noise_mv * sensor;
-    out.emg_raw_mv[c] = static_cast<float>(v);
-  }
+  // 6.-7. The step's muscle activations and raw EMG (wearer_step).
+  out.activation = w.activation;
+  out.emg_raw_mv = w.emg_raw_mv;
   return out;
 }
 

@@ -39,6 +39,13 @@ class Device {
   // A device with a natural end (a replayed recording) returns true once it has no more
   // samples; the loop then ends as if the device had stopped.
   virtual bool finished() const noexcept { return false; }
+  // Lock-step only: the EMG of the next cycle, made before that cycle's command, by a device
+  // whose EMG does not depend on the command (the simulator: its wearer acts on the state at the
+  // start of a step). The node publishes it at once, so the estimate is made while the
+  // controller answers the current sample, and does not publish the next cycle's EMG again;
+  // cycle() must then give the same frame. False: no such frame (the node publishes each EMG
+  // with its cycle).
+  virtual bool next_emg(exo_EmgFrame& /*emg*/) noexcept { return false; }
 };
 
 struct DeviceNodeOptions {

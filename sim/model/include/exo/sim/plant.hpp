@@ -309,6 +309,8 @@ struct ScenarioInput {
   // rising, Karavas Sec. V-B, Fig. 9). Also the baseline of the linear activation map without
   // PlantParams::muscles. <= 0 = the plant's own EmgSynthParams::co_contraction.
   double co_contraction = 0.0;
+
+  bool operator==(const ScenarioInput&) const = default;
 };
 
 struct PlantInput {
@@ -384,6 +386,18 @@ struct BiquadState {
   double z1 = 0.0, z2 = 0.0;
 };
 
+// The wearer's part of one step (Plant::prepare_wearer): their torque on the knee and the EMG of
+// the step, for step `step` under `scenario`.
+struct PreparedWearer {
+  bool ready = false;
+  uint64_t step = 0;
+  ScenarioInput scenario{};
+  double tau_human = 0.0, tau_ff = 0.0, tau_external = 0.0;
+  bool saturated = false;
+  std::array<double, kEmgChannels> activation{};
+  std::array<float, kEmgChannels> emg_raw_mv{};
+};
+
 // Everything mutable. Copyable; fixed size.
 struct PlantState {
   uint64_t step_count = 0;
@@ -393,6 +407,7 @@ struct PlantState {
   double motor_velocity_rad_s = 0.0;
   exo::actuators::MechanismMotorState mechanism{};  // VSA stiffness mechanism; unused with the SEA
   std::array<std::array<BiquadState, 2>, kEmgChannels> emg_filter{};  // high pass, low pass
+  PreparedWearer prepared{};  // the next step's wearer, when made ahead
   std::mt19937_64 rng{};
   std::normal_distribution<double> normal{0.0, 1.0};
   double time_s(double dt_s) const noexcept { return static_cast<double>(step_count) * dt_s; }
@@ -424,6 +439,13 @@ class Plant {
   PlantState initial_state_at(double knee_angle_rad, double knee_velocity_rad_s = 0.0) const;
 
   PlantOutput step(const PlantInput& input, PlantState& state) const noexcept;
+
+  // The wearer's part of the next step (their torque and the step's EMG), made before the step:
+  // it depends on the state and the protocol's input, never on the actuator command, so a
+  // lock-step loop can publish the step's EMG while the command is still being computed. The
+  // next step() with the same scenario uses it (and gives exactly what it would have given
+  // without); with another scenario step() makes its own. Idempotent until that step.
+  const PreparedWearer& prepare_wearer(const ScenarioInput& scenario, PlantState& state) const noexcept;
 
   const PlantParams& params() const noexcept { return params_; }
   const LegModel& leg_model() const noexcept { return leg_; }
@@ -457,6 +479,8 @@ class Plant {
   double spring_energy_j(double deflection_rad, double setpoint) const noexcept;
 
  private:
+  void wearer_step(const ScenarioInput& scenario, PlantState& state, PreparedWearer& out) const noexcept;
+  static bool valid_scenario(const ScenarioInput& scenario) noexcept;
   // Spring torque including the stop's damper; sets on_stop beyond max deflection.
   double vsa_spring_torque_nm(double setpoint, double deflection_rad, double deflection_rate,
                               bool& on_stop) const noexcept;
