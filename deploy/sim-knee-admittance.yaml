@@ -19,8 +19,8 @@ services:
     params:
       mode: realtime            # or lockstep
       speed_kmh: 1.0
-      body_mass_kg: 75
-      height_m: 1.75
+      # body_mass_kg: 75, height_m: 1.75 are the default wearer's; subject: s1..s3 brings their
+      # own body (set them to override it)
       seed: 1
       command_timeout_ms: 5     # actuator-side watchdog: torque off after 5 ms without a command
       supervisor_timeout_ms: 200
