@@ -185,8 +185,8 @@ int walking_check(const ExperimentOptions& o, const fs::path& out, const std::st
     const auto& t = w["estimate_vs_true_torque"];
     std::cout << "walking: estimated vs true muscle torque over " << t["samples"].get<size_t>() << " samples: RMSE "
               << fmt(t["rmse_nm"], 2) << " N m, NRMSE " << fmt(t["nrmse_percent"], 2) << " %, r "
-              << fmt(t["correlation"], 4) << "; it leads the torque by " << t["lead_ms"].get<int>() << " ms (r "
-              << fmt(t["correlation_at_lead"], 4) << " there) (true torque " << fmt(t["true_range_nm"][0], 1) << " .. "
+              << fmt(t["correlation"], 4) << "; it " << (t["lead_ms"].get<int>() >= 0 ? "leads" : "lags") << " the torque by "
+              << std::abs(t["lead_ms"].get<int>()) << " ms (r " << fmt(t["correlation_at_lead"], 4) << " there) (true torque " << fmt(t["true_range_nm"][0], 1) << " .. "
               << fmt(t["true_range_nm"][1], 1) << " N m)\n";
   }
   return rc;
