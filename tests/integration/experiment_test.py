@@ -68,6 +68,7 @@ def test(bin_dir, source_dir, domain):
     check(sorted(eff) == ["0", "0.1", "0.2", "0.3"], f"efficiency per w: {eff}")
     check(eff["0"] < 0, f"w = 0 costs the wearer effort (the exoskeleton's mass): {eff['0']:.2f} %")
     check(eff["0"] < eff["0.1"] < eff["0.2"] < eff["0.3"], "the efficiency rises with w")
+    check(eff["0.3"] >= 15.0, f"at least 15 % at w = 0.3 (Zhu's 1 m/s): {eff['0.3']:.2f} %")
     check(v["paper"]["s1"]["efficiency_pct"]["0.3"] == 21.45, "Zhu's Table IV beside ours")
     for png in ("human-torque.png", "efficiency.png"):
         check(os.path.getsize(os.path.join(out, png)) > 1000, f"plot {png}")
