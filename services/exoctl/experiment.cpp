@@ -337,6 +337,20 @@ struct RunResult {
   nlohmann::json report;
   std::string failure;  // why the run does not count ("" = it does)
 };
+// --subject-file: the manifest's emg-inference estimates with the subject's calibrated model (Zhu
+// Sec. IV-A: the human joint torque of eq. 18 comes from the subject's calibrated eq. 15), whatever
+// EMG model the manifest configures. False, saying why in errors, if there is no such service.
+bool use_subject_file(Manifest& m, const std::string& subject_file, std::vector<std::string>& errors) {
+  if (subject_file.empty()) return true;
+  for (auto& s : m.services)
+    if (s.executable == "emg-inference") {
+      s.params = {{"model", "seed002-4muscle"}, {"subject_file", fs::absolute(subject_file).string()}};
+      return true;
+    }
+  errors.push_back(m.path + ": --subject-file: the manifest runs no emg-inference service");
+  return false;
+}
+
 RunResult run_once(const std::string& manifest_file, std::vector<std::string> overrides, const ExperimentOptions& o,
                    const fs::path& out, const std::string& tag, bool record) {
   RunResult r;
@@ -345,7 +359,7 @@ RunResult run_once(const std::string& manifest_file, std::vector<std::string> ov
   auto manifest = path.empty() ? std::nullopt : load_manifest(path, errors);
   overrides.push_back(kLockstepSupervisor);
   overrides.insert(overrides.end(), o.overrides.begin(), o.overrides.end());
-  if (!manifest || !apply_overrides(*manifest, overrides, errors)) {
+  if (!manifest || !use_subject_file(*manifest, o.subject_file, errors) || !apply_overrides(*manifest, overrides, errors)) {
     for (const auto& e : errors) std::cerr << e << "\n";
     r.failure = "deploy/" + manifest_file + " not found or refused";
     return r;
@@ -426,7 +440,8 @@ bool gnuplot(const fs::path& dir, const std::string& script) {
 int admittance_experiment(const ExperimentOptions& o, const fs::path& out) {
   const std::vector<double> speeds = o.speeds_kmh.empty() ? std::vector<double>{1.0, 2.0} : o.speeds_kmh;
   nlohmann::json report = {{"experiment", "admittance"}, {"seed", o.seed}, {"trials", o.trials}, {"trial_s", o.trial_s},
-                           {"subject", o.subject_given ? o.subject : "default"}};
+                           {"subject", o.subject_given ? o.subject : "default"},
+                           {"emg_model", o.subject_file.empty() ? "the manifest's" : o.subject_file}};
   // Chen et al. Sec. V-B: RMSE reference vs actual knee angle, RBFAAC vs FixedAAC.
   report["paper"] = {{"source", "Chen et al. (seed 000) Sec. V-B"},
                      {"rmse_deg", {{"1", {{"rbfaac", 1.56}, {"fixed", 2.99}}}, {"2", {{"rbfaac", 0.92}, {"fixed", 2.74}}}}},
@@ -533,7 +548,8 @@ int voluntary_experiment(const ExperimentOptions& o, const fs::path& out) {
   const std::vector<Condition> conditions = {{"baseline", 0.0, false}, {"0", 0.0, true}, {"0.1", 0.1, true},
                                              {"0.2", 0.2, true}, {"0.3", 0.3, true}};
   nlohmann::json report = {{"experiment", "voluntary"}, {"seed", o.seed}, {"speed_kmh", speed}, {"condition_s", trial_s},
-                           {"subject", o.subject_given ? o.subject : "default"}, {"skipped_gait_cycles", kSkipCycles}};
+                           {"subject", o.subject_given ? o.subject : "default"}, {"skipped_gait_cycles", kSkipCycles},
+                           {"emg_model", o.subject_file.empty() ? "the manifest's" : o.subject_file}};
   report["paper"] = {{"source", "Zhu et al. (seed 002) Table IV, RMS in N m (eq. 23), efficiency in % (eq. 24), 1 m/s"},
                      {"s1", {{"rms_nm", {{"baseline", 19.1004}, {"0", 20.5269}, {"0.1", 17.0152}, {"0.2", 16.2518}, {"0.3", 15.0040}}},
                              {"efficiency_pct", {{"0", -7.47}, {"0.1", 10.92}, {"0.2", 14.91}, {"0.3", 21.45}}}}},
@@ -588,7 +604,8 @@ int voluntary_experiment(const ExperimentOptions& o, const fs::path& out) {
   std::ostringstream md;
   md << "# Voluntary assistance (Zhu et al. Sec. IV-B)\n\nWalking at " << fmt(speed, 1) << " km/h, " << fmt(trial_s, 0)
      << " s per condition, lock-step, seed " << o.seed << ", subject " << report["subject"].get<std::string>() << " ("
-     << fmt(body_mass, 0) << " kg); the wearer's true muscle torque, RMS per gait cycle (eq. 23; first " << kSkipCycles
+     << fmt(body_mass, 0) << " kg" << (o.subject_file.empty() ? "" : ", estimated with the calibrated model " + o.subject_file)
+     << "); the wearer's true muscle torque, RMS per gait cycle (eq. 23; first " << kSkipCycles
      << " cycles skipped), and the efficiency eq. 24 against walking without the exoskeleton.\n\n"
      << "| condition | RMS N m (ours / Zhu s1) | RMS per kg N m/kg | efficiency % (ours / Zhu s1) |\n|---|---|---|---|\n";
   std::string eff_data;
@@ -677,7 +694,8 @@ std::vector<StandUpSample> stand_up_samples(const std::string& recording) {
 int tele_impedance_experiment(const ExperimentOptions& o, const fs::path& out) {
   const int repetitions = o.trials_given ? o.trials : 3;
   nlohmann::json report = {{"experiment", "tele-impedance"}, {"seed", o.seed}, {"stand_ups", repetitions},
-                           {"subject", o.subject_given ? o.subject : "default"}};
+                           {"subject", o.subject_given ? o.subject : "default"},
+                           {"emg_model", o.subject_file.empty() ? "the manifest's" : o.subject_file}};
   report["paper"] = {{"source", "Karavas et al. (seed 001) Sec. V-B, Fig. 9-10"},
                      {"stiffness_range_nm_per_rad", {0, 200}},
                      {"assist_torque_nm", 20},
@@ -790,10 +808,11 @@ int tele_impedance_experiment(const ExperimentOptions& o, const fs::path& out) {
 
 // The manifest with overrides, once it and every service's configuration are accepted (a bad
 // subject or option is named before anything starts); nullopt after saying why.
-std::optional<Manifest> checked_manifest(const std::string& path, const std::vector<std::string>& overrides) {
+std::optional<Manifest> checked_manifest(const std::string& path, const std::vector<std::string>& overrides,
+                                         const std::string& subject_file = {}) {
   std::vector<std::string> errors;
   auto m = load_manifest(path, errors);
-  if (m && !apply_overrides(*m, overrides, errors)) m.reset();
+  if (m && !(use_subject_file(*m, subject_file, errors) && apply_overrides(*m, overrides, errors))) m.reset();
   std::vector<const ServiceSpec*> all;
   if (m)
     for (const auto& s : m->services) all.push_back(&s);
@@ -841,9 +860,24 @@ int run_experiment(const ExperimentOptions& o) {
     // The manifest and every service's configuration first: a bad subject is named before anything starts.
     std::vector<std::string> sets = o.overrides;
     if (o.subject_given) sets.push_back("exo-sim.subject=" + o.subject);
-    if (!checked_manifest(manifest_path, sets)) return 2;
+    if (!o.subject_file.empty() && !o.subject_given) {
+      std::cerr << "exoctl experiment " << o.name << ": --subject-file " << o.subject_file
+                << ": needs --subject (the simulated subject the file was calibrated on)\n";
+      return 2;
+    }
+    if (!checked_manifest(manifest_path, sets, o.subject_file)) return 2;
+    if (o.subject_given && o.subject_file.empty() && !o.quiet)
+      std::cout << "exoctl experiment " << o.name << ": note: " << o.subject << " walks with their own muscles, but the "
+                << "manifest's EMG model estimates their torque (its gains are the default wearer's); for Zhu's pipeline "
+                << "calibrate first (exoctl experiment calibration --subject " << o.subject << " --out cal-" << o.subject
+                << ") and pass --subject-file cal-" << o.subject << "/" << o.subject << ".yaml\n";
     if (o.name == "tele-impedance") return tele_impedance_experiment(o, out_early);
     return o.name == "admittance" ? admittance_experiment(o, out_early) : voluntary_experiment(o, out_early);
+  }
+  if (!o.subject_file.empty()) {
+    std::cerr << "exoctl experiment calibration: --subject-file is for admittance, voluntary and tele-impedance (calibration "
+                 "writes the subject file)\n";
+    return 2;
   }
   std::vector<std::string> overrides = {"exo-sim.subject=" + o.subject, "exo-sim.seed=" + std::to_string(o.seed),
                                         "exo-sim.mode=lockstep", kLockstepSupervisor};

@@ -27,6 +27,10 @@ struct ExperimentOptions {
   std::vector<double> speeds_kmh;
   int trials = 5;
   double trial_s = 180.0;
+  // admittance, voluntary, tele-impedance: estimate with this subject's calibrated
+  // musculoskeletal model (the file `experiment calibration` writes) in place of the manifest's
+  // EMG model. Empty: the manifest's.
+  std::string subject_file;
   bool subject_given = false;
   bool trial_s_given = false;  // voluntary: 60 s unless given
   bool trials_given = false;   // tele-impedance: 3 stand-ups unless given

@@ -185,6 +185,10 @@ int main(int argc, char** argv) {
   for (const auto& n : exo::ctl::experiment_names()) experiment_list += (experiment_list.empty() ? "" : ", ") + n;
   experiment->add_option("name", exp.name, "experiment: " + experiment_list)->required();
   auto* subject_opt = experiment->add_option("--subject", exp.subject, "simulated subject: s1, s2, s3 (Zhu et al.'s three)");
+  experiment->add_option("--subject-file", exp.subject_file,
+                         "admittance, voluntary, tele-impedance: estimate with this subject file (from experiment "
+                         "calibration: the subject's calibrated musculoskeletal model) in place of the manifest's EMG model")
+      ->check(CLI::ExistingFile);
   experiment->add_option("--speed", exp.speeds_kmh, "admittance: walking speed in km/h (repeatable; default 1 and 2)");
   auto* trials_opt = experiment->add_option("--trials", exp.trials,
                                             "admittance: trials per controller and speed (default 5); tele-impedance: "

@@ -12,6 +12,9 @@
 3. Bad input: an unknown subject or experiment is refused before anything starts; exo-calibrate on
    a recording without trials says so; the subject file refused for another model, when missing
    and when malformed, each with a message naming the file.
+4. The fitted subject file estimates the wearer's torque for `exoctl experiment voluntary`
+   (--subject-file): the efficiency is negative at w = 0 and rises with w; --subject-file
+   without --subject, or for the calibration itself, is refused.
 
 Usage (ctest): calibration_test.py BIN_DIR SOURCE_DIR DOMAIN
 """
@@ -112,6 +115,27 @@ print(json.dumps({"trials": len(trials), "mvc": sum(1 for t in trials if t >> 24
         g.write(f.read()[:400] + "\n  : [unclosed\n")
     code, text = run([emg, "--check-config", "-p", "model=seed002-4muscle", "-p", f"subject_file={broken}"], 30)
     check(code != 0 and "broken.yaml" in text, "a malformed subject file is refused, named")
+
+    # 4. Zhu's pipeline to its end: the fitted model estimates tau_joint for voluntary assistance
+    # (eq. 18), 10 s per condition on s3, the lightest subject, for whom the exoskeleton's own mass
+    # costs most.
+    vol = os.path.join(tmp, "voluntary")
+    code, text = run([exoctl, "experiment", "voluntary", "--subject", "s3", "--subject-file", subject_file,
+                      "--trial-s", "10", "--seed", "4", "--out", vol, "--domain", str(domain), "--quiet"], timeout=300)
+    check(code == 0, "exoctl experiment voluntary --subject-file exits 0")
+    with open(os.path.join(vol, "report.json")) as f:
+        v = json.load(f)
+    eff = v["efficiency_pct"]
+    check(v["emg_model"] == subject_file, f"estimated with the subject file: {v['emg_model']}")
+    check(eff["0"] < 0 and eff["0"] < eff["0.1"] < eff["0.2"] < eff["0.3"],
+          f"efficiency negative at w = 0 and rising with w: {eff}")
+    check(eff["0.3"] >= 10.0, f"w = 0.3: {eff['0.3']:.2f} % (s3, 50 kg, pays {-eff['0']:.1f} % for the exoskeleton)")
+    code, text = run([exoctl, "experiment", "voluntary", "--subject-file", subject_file, "--out", os.path.join(tmp, "bad"),
+                      "--domain", str(domain)], timeout=60)
+    check(code != 0 and "needs --subject" in text, "--subject-file without --subject is refused")
+    code, text = run([exoctl, "experiment", "calibration", "--subject", "s3", "--subject-file", subject_file,
+                      "--out", os.path.join(tmp, "bad"), "--domain", str(domain)], timeout=60)
+    check(code != 0 and "--subject-file is for" in text, "calibration refuses --subject-file")
 
 
 if __name__ == "__main__":
