@@ -619,8 +619,12 @@ bool Plant::valid_scenario(const ScenarioInput& sc) noexcept {
          finite(sc.co_contraction);
 }
 
+bool Plant::prepared_for(const ScenarioInput& scenario, const PlantState& s) noexcept {
+  return s.prepared.ready && s.prepared.step == s.step_count && s.prepared.scenario == scenario;
+}
+
 const PreparedWearer& Plant::prepare_wearer(const ScenarioInput& scenario, PlantState& s) const noexcept {
-  if (!(s.prepared.ready && s.prepared.step == s.step_count && s.prepared.scenario == scenario)) {
+  if (!prepared_for(scenario, s)) {
     PreparedWearer w;
     wearer_step(scenario, s, w);
     w.ready = true;
@@ -731,9 +735,9 @@ void Plant::wearer_step(const ScenarioInput& sc, PlantState& s, PreparedWearer& 
   w.tau_external = tau_external;
   w.saturated = saturated;
 
-  // 6. Muscle activations from the human torque demand (positive = flexion):
-  //    extensors VM, VL from -tau_human > 0; flexors BF, ST from tau_human > 0; plus baseline
-  //    (with PlantParams::muscles: the excitations solved above).
+  // 6. Muscle activations of the drive the EMG shows (positive = flexion): extensors VM, VL from
+  //    -tau_emg > 0; flexors BF, ST from tau_emg > 0; plus baseline (with PlantParams::muscles:
+  //    the excitations solved above).
   const double base = co_contraction;
   const double extension_demand = std::max(0.0, -tau_emg) / wp.max_torque_nm;
   const double flexion_demand = std::max(0.0, tau_emg) / wp.max_torque_nm;
@@ -802,7 +806,7 @@ PlantOutput Plant::step(const PlantInput& input, PlantState& s) const noexcept {
   // 2. The wearer (acts once per step, zero-order hold): prepared ahead or made now.
   const ScenarioInput& sc = input.scenario;
   PreparedWearer w;
-  if (s.prepared.ready && s.prepared.step == s.step_count && s.prepared.scenario == sc)
+  if (prepared_for(sc, s))
     w = s.prepared;
   else
     wearer_step(sc, s, w);

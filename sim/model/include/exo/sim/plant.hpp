@@ -481,6 +481,8 @@ class Plant {
  private:
   void wearer_step(const ScenarioInput& scenario, PlantState& state, PreparedWearer& out) const noexcept;
   static bool valid_scenario(const ScenarioInput& scenario) noexcept;
+  // state.prepared is the wearer of the state's next step under this scenario.
+  static bool prepared_for(const ScenarioInput& scenario, const PlantState& state) noexcept;
   // Spring torque including the stop's damper; sets on_stop beyond max deflection.
   double vsa_spring_torque_nm(double setpoint, double deflection_rad, double deflection_rate,
                               bool& on_stop) const noexcept;
