@@ -137,7 +137,10 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
   const int64_t start_realtime = rt::realtime_ns();
   int64_t next = start;
   const int64_t end = opt.duration_s > 0 ? start + static_cast<int64_t>(opt.duration_s * 1e9) : INT64_MAX;
-  for (uint64_t k = 1; !rt::Service::stop_requested(); ++k) {
+  // A cycle whose EMG went out ahead (Device::next_emg) is run even after a stop request or the
+  // end of the duration, so every published EMG frame has its joint state; it runs with the
+  // newest command there is.
+  for (uint64_t k = 1; !rt::Service::stop_requested() || emg_sent_ahead == k; ++k) {
     if (opt.lockstep) {
       if (k > 1) {
         std::unique_lock lk(step_mu);
@@ -165,7 +168,7 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
       if (woke - next > 50 * opt.period_ns) next = woke;  // after a stall, do not burst to catch up
     }
     const int64_t now = rt::mono_ns();
-    if (now > end) break;
+    if (now > end && emg_sent_ahead != k) break;
     if (device.finished()) {
       device_stopped = true;
       break;
@@ -237,7 +240,7 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
     // while the controller answers this sample.
     if (emg_sent_ahead != k) emg_writer.write(emg);
     joint_writer.write(joint);
-    if (opt.lockstep && device.next_emg(next_emg)) {
+    if (opt.lockstep && !rt::Service::stop_requested() && device.next_emg(next_emg)) {
       next_emg.source_seq = k + 1;
       next_emg.source_stamp_ns = rt::mono_ns();
       emg_writer.write(next_emg);
