@@ -17,7 +17,10 @@ import os
 import harness
 from harness import check
 
-LOCKSTEP = ["exo-sim.mode=lockstep"]
+# As the experiments run: in lock-step a host stall pauses the plant with the rest, so the
+# supervisor's silence thresholds are stretched tenfold (a 20 ms stall of a CI host otherwise
+# controlled-stops the run this test is not about).
+LOCKSTEP = ["exo-sim.mode=lockstep", "safety-supervisor.lockstep_silence_scale=10"]
 
 
 def share(report, mode):
