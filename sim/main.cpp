@@ -112,8 +112,7 @@ class SimDevice final : public exo::device::Device {
               (o.on_extension_stop ? exo_kJointOnExtensionStop : 0u) |
               (o.deflection_limited ? exo_kJointDeflectionLimited : 0u) |
               (o.torque_limited ? exo_kJointTorqueLimited : 0u);
-    for (int i = 0; i < exo::sim::kEmgChannels; ++i) e.raw_mv[i] = o.emg_raw_mv[static_cast<size_t>(i)];
-    e.channel_count = exo::sim::kEmgChannels;
+    copy_emg(o.emg_raw_mv, e);
     human_torque_sq_ += o.human_torque_nm * o.human_torque_nm;
     if (!protocol_) human_torque_cycles_.add(o.gait_phase, o.human_torque_nm);
     ++steps_;
@@ -132,12 +131,16 @@ class SimDevice final : public exo::device::Device {
     if (finished()) return false;
     exo::sim::ScenarioInput scenario;
     if (protocol_) scenario = protocol_->at(state_.time_s(plant_.params().dt_s)).scenario;
-    const exo::sim::PreparedWearer& w = plant_.prepare_wearer(scenario, state_);
-    for (int i = 0; i < exo::sim::kEmgChannels; ++i) e.raw_mv[i] = w.emg_raw_mv[static_cast<size_t>(i)];
-    e.channel_count = exo::sim::kEmgChannels;
+    copy_emg(plant_.prepare_wearer(scenario, state_).emg_raw_mv, e);
+    // The fault of the step this EMG belongs to (cycle() corrupts its own copy, not sent then).
     if (fault_.kind == exo::simcfg::FaultKind::NanEmg && fault_.cycle != 0 && state_.step_count + 1 == fault_.cycle)
       e.raw_mv[0] = std::numeric_limits<float>::quiet_NaN();
     return true;
+  }
+
+  static void copy_emg(const std::array<float, exo::sim::kEmgChannels>& raw, exo_EmgFrame& e) noexcept {
+    for (int i = 0; i < exo::sim::kEmgChannels; ++i) e.raw_mv[i] = raw[static_cast<size_t>(i)];
+    e.channel_count = exo::sim::kEmgChannels;
   }
 
   double human_torque_rms_nm() const {

@@ -337,6 +337,9 @@ struct RunResult {
   nlohmann::json report;
   std::string failure;  // why the run does not count ("" = it does)
 };
+// What estimates the wearer's torque in an experiment's runs, for its report.
+std::string emg_model(const ExperimentOptions& o) { return o.subject_file.empty() ? "the manifest's" : o.subject_file; }
+
 // --subject-file: the manifest's emg-inference estimates with the subject's calibrated model (Zhu
 // Sec. IV-A: the human joint torque of eq. 18 comes from the subject's calibrated eq. 15), whatever
 // EMG model the manifest configures. False, saying why in errors, if there is no such service.
@@ -441,7 +444,7 @@ int admittance_experiment(const ExperimentOptions& o, const fs::path& out) {
   const std::vector<double> speeds = o.speeds_kmh.empty() ? std::vector<double>{1.0, 2.0} : o.speeds_kmh;
   nlohmann::json report = {{"experiment", "admittance"}, {"seed", o.seed}, {"trials", o.trials}, {"trial_s", o.trial_s},
                            {"subject", o.subject_given ? o.subject : "default"},
-                           {"emg_model", o.subject_file.empty() ? "the manifest's" : o.subject_file}};
+                           {"emg_model", emg_model(o)}};
   // Chen et al. Sec. V-B: RMSE reference vs actual knee angle, RBFAAC vs FixedAAC.
   report["paper"] = {{"source", "Chen et al. (seed 000) Sec. V-B"},
                      {"rmse_deg", {{"1", {{"rbfaac", 1.56}, {"fixed", 2.99}}}, {"2", {{"rbfaac", 0.92}, {"fixed", 2.74}}}}},
@@ -549,7 +552,7 @@ int voluntary_experiment(const ExperimentOptions& o, const fs::path& out) {
                                              {"0.2", 0.2, true}, {"0.3", 0.3, true}};
   nlohmann::json report = {{"experiment", "voluntary"}, {"seed", o.seed}, {"speed_kmh", speed}, {"condition_s", trial_s},
                            {"subject", o.subject_given ? o.subject : "default"}, {"skipped_gait_cycles", kSkipCycles},
-                           {"emg_model", o.subject_file.empty() ? "the manifest's" : o.subject_file}};
+                           {"emg_model", emg_model(o)}};
   report["paper"] = {{"source", "Zhu et al. (seed 002) Table IV, RMS in N m (eq. 23), efficiency in % (eq. 24), 1 m/s"},
                      {"s1", {{"rms_nm", {{"baseline", 19.1004}, {"0", 20.5269}, {"0.1", 17.0152}, {"0.2", 16.2518}, {"0.3", 15.0040}}},
                              {"efficiency_pct", {{"0", -7.47}, {"0.1", 10.92}, {"0.2", 14.91}, {"0.3", 21.45}}}}},
@@ -695,7 +698,7 @@ int tele_impedance_experiment(const ExperimentOptions& o, const fs::path& out) {
   const int repetitions = o.trials_given ? o.trials : 3;
   nlohmann::json report = {{"experiment", "tele-impedance"}, {"seed", o.seed}, {"stand_ups", repetitions},
                            {"subject", o.subject_given ? o.subject : "default"},
-                           {"emg_model", o.subject_file.empty() ? "the manifest's" : o.subject_file}};
+                           {"emg_model", emg_model(o)}};
   report["paper"] = {{"source", "Karavas et al. (seed 001) Sec. V-B, Fig. 9-10"},
                      {"stiffness_range_nm_per_rad", {0, 200}},
                      {"assist_torque_nm", 20},
