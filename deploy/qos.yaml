@@ -6,7 +6,9 @@
 #    deadline_ms 2: with a 1 ms deadline on a 1 ms stream this non-real-time VM reports tens of
 #    false misses in seconds (DDS-FACTS: 24-71 in 4 s at 1 ms, 4 at 2 ms); the supervisor's
 #    escalation policy, not this number, decides when silence becomes a stop. Fast DDS readers
-#    get the runtime's watchdog instead of a native deadline below 10 ms.
+#    get the runtime's watchdog instead of a native deadline below 10 ms. In a lock-step run
+#    (exoctl passes --lockstep to every service) the streams carry no deadline: the plant waits
+#    for every process, so a period of the wall clock means nothing there.
 #    lease_ms 100: a killed writer is declared not alive within 100 ms.
 #  - safety: reliable, transient local so a late joiner gets the current state and recent events.
 #  - operator: reliable, volatile: a command is meant for whoever listens now.

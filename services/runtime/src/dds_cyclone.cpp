@@ -41,7 +41,13 @@ std::string cyclone_config_xml(const DiscoveryConfig& d) {
   xml += "<MaxAutoParticipantIndex>" + std::to_string(d.max_participants_per_host) +
          "</MaxAutoParticipantIndex><Peers>";
   for (const auto& p : d.peers) xml += "<Peer address=\"" + p + "\"/>";
-  xml += "</Peers></Discovery></Domain></CycloneDDS>";
+  xml += "</Peers></Discovery>";
+  // A deleted reliable writer waits this long at most for the acknowledgements of its last
+  // samples (Cyclone's default is 1 s). At a run's end every service stops at once, so peers that
+  // are gone never acknowledge: the default cost about 0.4 s of every run's shutdown, which is a
+  // tenth of a short lock-step run. 20 ms is many round trips on loopback or a lab network.
+  xml += "<Internal><WriterLingerDuration>20 ms</WriterLingerDuration></Internal>";
+  xml += "</Domain></CycloneDDS>";
   return xml;
 }
 

@@ -166,4 +166,9 @@ const TopicProfile& QosProfile::topic(const std::string& name) const {
   return it->second;
 }
 
+void QosProfile::remove_stream_deadlines() {
+  for (auto& [name, tp] : topics_)
+    if (tp.qos.period_ns > 0) tp.qos.deadline_ns = 0;
+}
+
 }  // namespace exo::rt

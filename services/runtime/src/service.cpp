@@ -70,6 +70,9 @@ void add_common_options(CLI::App& app, CommonOptions& o) {
   app.add_option("--rt-priority", o.rt_priority, "SCHED_FIFO priority of the loop (0 = off)")
       ->check(CLI::Range(0, 98));
   app.add_option("--heartbeat-hz", o.heartbeat_hz, "heartbeat rate")->check(CLI::Range(0.5, 100.0));
+  app.add_flag("--lockstep", o.lockstep,
+               "the run is in lock-step: the 1 kHz streams carry no DDS deadline (every process of the run must "
+               "say so)");
 }
 
 ServiceCommandLine::ServiceCommandLine(const std::string& description) : app(description) {
@@ -159,6 +162,7 @@ Service::Service(std::string kind, CommonOptions options) : kind_(std::move(kind
     throw std::runtime_error(msg);
   }
   profile_ = std::move(*profile);
+  if (opt_.lockstep) profile_.remove_stream_deadlines();
   DiscoveryConfig d;
   d.interface_name = opt_.interface_name;
   d.peers = opt_.dds_peers;

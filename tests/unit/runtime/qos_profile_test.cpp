@@ -94,6 +94,34 @@ TEST(qos_profile, DeployedSafetyStateIsReliableTransientLocal) {
   EXPECT_EQ(t.qos.period_ns, 0);
 }
 
+// Lock-step (--lockstep): the five 1 kHz streams lose their deadline and nothing else; the
+// safety state, published on the supervisor's wall-clock tick, keeps its 50 ms.
+TEST(qos_profile, LockstepRemovesTheDeadlineOfThePeriodicStreamsOnly) {
+  std::vector<std::string> errors;
+  auto p = QosProfile::load(EXO_QOS_PROFILE_FILE, errors);
+  ASSERT_TRUE(p.has_value()) << joined(errors);
+  const QosProfile before = *p;
+  p->remove_stream_deadlines();
+  int streams = 0;
+  for (const auto& [name, t] : p->topics()) {
+    const TopicQos& was = before.topic(name).qos;
+    if (was.period_ns > 0) {
+      ++streams;
+      EXPECT_GT(was.deadline_ns, 0) << name;
+      EXPECT_EQ(t.qos.deadline_ns, 0) << name;
+    } else {
+      EXPECT_EQ(t.qos.deadline_ns, was.deadline_ns) << name;
+    }
+    EXPECT_EQ(t.qos.reliable, was.reliable) << name;
+    EXPECT_EQ(t.qos.history_depth, was.history_depth) << name;
+    EXPECT_EQ(t.qos.liveliness_lease_ns, was.liveliness_lease_ns) << name;
+    EXPECT_EQ(t.qos.period_ns, was.period_ns) << name;
+    EXPECT_EQ(t.qos.cycle_monitor, was.cycle_monitor) << name;
+  }
+  EXPECT_EQ(streams, 5);
+  EXPECT_EQ(p->topic("safety/state").qos.deadline_ns, 50'000'000);
+}
+
 TEST(qos_profile, MissingFileIsReportedWithItsPath) {
   std::vector<std::string> errors;
   EXPECT_FALSE(QosProfile::load("/nonexistent/qos.yaml", errors).has_value());

@@ -27,6 +27,10 @@ class QosProfile {
   const TopicProfile& topic(const std::string& name) const;
   const std::map<std::string, TopicProfile>& topics() const { return topics_; }
   const std::string& source() const { return source_; }
+  // For a lock-step run: the periodic topics (the 1 kHz streams) without their deadline. In
+  // lock-step a period of the wall clock means nothing, and the deadline's timer costs every
+  // reader and writer a wake-up every period.
+  void remove_stream_deadlines();
 
  private:
   std::map<std::string, TopicProfile> topics_;

@@ -44,6 +44,10 @@ struct CommonOptions {
   std::string device;                // the fleet member this service serves: its DDS partition  // ADDRESS:PORT of a Fast DDS discovery server (Fast DDS only)
   int rt_priority = 0;               // SCHED_FIFO priority for the loop thread; 0 = normal
   double heartbeat_hz = 10.0;
+  // The run is in lock-step (exoctl says so when its device runs lock-step): the plant waits for
+  // every process, so the wall clock says nothing about a 1 kHz stream and its topics carry no
+  // DDS deadline. Every process of a run must agree (a deadline offered must be requested too).
+  bool lockstep = false;
 };
 
 // Registers the common options on a CLI11 app.
