@@ -53,6 +53,5 @@ services:
     dds: cyclone
     params:
       policy: safety-policy.yaml
-      # Lock-step: a host stall pauses the plant with the rest, so silence is stretched tenfold
-      # (controlled stop after 200 ms, e-stop after 500 ms without a sample).
-      lockstep_silence_scale: 10
+      # In lock-step the supervisor stretches its silence thresholds tenfold by itself (a host
+      # stall pauses the plant with the rest): controlled stop after 200 ms, e-stop after 500 ms.

@@ -21,6 +21,10 @@ namespace {
 
 using exo::rt::Latest;
 
+// Lock-step: the silence thresholds stretched this much, so that a host stall of 20 ms (seen in
+// CI) is not taken for a silent stream (the policy's controlled stop: 20 ms of silence).
+constexpr double kLockstepSilenceScale = 10.0;
+
 struct StreamWatch {
   int index = -1;
   std::atomic<uint64_t> samples{0};
@@ -83,10 +87,12 @@ int main(int argc, char** argv) {
       policy->add_stream(exo::rt::topics::kStiffnessSetpoint, kv["planner"]);
   }
   // A lock-step run has no wall clock of its own: the plant waits for every process, so a host
-  // stall pauses it too and a silent stream is no danger to anyone. Its experiments stretch the
-  // silence thresholds (a real device's run keeps the policy's).
-  double silence_scale = 1.0;
-  if (exo::number_param(kv, "lockstep_silence_scale", 1.0, 1000.0, silence_scale, errors) && policy)
+  // stall pauses it too and a silent stream is no danger to anyone. Its silence thresholds are
+  // stretched, tenfold unless lockstep_silence_scale says otherwise (a real device's run keeps the
+  // policy's).
+  double silence_scale = common.lockstep ? kLockstepSilenceScale : 1.0;
+  const bool scale_given = exo::number_param(kv, "lockstep_silence_scale", 1.0, 1000.0, silence_scale, errors);
+  if ((scale_given || common.lockstep) && policy)
     for (auto& s : policy->streams) {
       s.silence_controlled_stop_ns = static_cast<int64_t>(static_cast<double>(s.silence_controlled_stop_ns) * silence_scale);
       s.silence_estop_ns = static_cast<int64_t>(static_cast<double>(s.silence_estop_ns) * silence_scale);
@@ -230,8 +236,9 @@ int main(int argc, char** argv) {
         {}, false);
 
     if (!svc.wait_until_ready()) return 3;
-    exo::rt::log_info("{}: active, policy {}, {} streams, {} services", svc.name(), policy_path,
-                      sup.stream_count(), sup.service_count());
+    exo::rt::log_info("{}: active, policy {}, {} streams, {} services{}", svc.name(), policy_path,
+                      sup.stream_count(), sup.service_count(),
+                      silence_scale != 1.0 ? fmt::format(", silence thresholds x{:g}", silence_scale) : std::string());
 
     const auto period = static_cast<int64_t>(1e9 / tick_hz);
     const auto state_every = static_cast<uint64_t>(std::max(1.0, tick_hz / state_hz));

@@ -17,10 +17,9 @@ import os
 import harness
 from harness import check
 
-# As the experiments run: in lock-step a host stall pauses the plant with the rest, so the
-# supervisor's silence thresholds are stretched tenfold (a 20 ms stall of a CI host otherwise
-# controlled-stops the run this test is not about).
-LOCKSTEP = ["exo-sim.mode=lockstep", "safety-supervisor.lockstep_silence_scale=10"]
+# In lock-step exoctl stretches the supervisor's silence thresholds tenfold (a 20 ms stall of a
+# CI host otherwise controlled-stops the run this test is not about).
+LOCKSTEP = ["exo-sim.mode=lockstep"]
 
 
 def share(report, mode):

@@ -9,7 +9,20 @@ from harness import check
 def test(bin_dir, source_dir, domain):
     manifest = os.path.join(source_dir, "deploy", "sim-knee.yaml")
     stack = harness.Stack(bin_dir, manifest, domain, duration=4, sets=["exo-sim.mode=lockstep"])
+    stack.wait_active()
+    # Every process of a lock-step run is told so: their 1 kHz streams carry no deadline (the
+    # QoS of writers and readers must agree) and the supervisor stretches its silence thresholds.
+    told = {}
+    for name, pid in stack.pids.items():
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                told[name] = b"--lockstep" in f.read().split(b"\0")
+        except OSError:
+            told[name] = None
+    check(told and all(told.values()), f"every service was started with --lockstep ({told})")
     code = stack.wait()
+    check(any("silence thresholds x10" in l for l in stack.lines), "the supervisor stretched its silence thresholds tenfold")
+    check(any("lock-step: the 1 kHz streams carry none" in l for l in stack.lines), "the summary says the streams had no deadline")
     r = stack.report()
     check(code == 0 and r["loop_mode"] == "lockstep", "ran in lock-step and exited cleanly")
     sim = r["per_service"]["exo-sim"]["device"]

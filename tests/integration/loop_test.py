@@ -39,6 +39,8 @@ def run_once(bin_dir, source_dir, domain):
     check(r["cycles"] >= 9500, f"about 10 s at 1 kHz ({r['cycles']} cycles)")
     check(pct >= 99.0, f"commands applied in time {pct:.2f} % >= 99 %")
     check(all(s["exit_code"] == 0 for s in r["services"]), "every service exits cleanly")
+    check(not any("silence thresholds x" in l for l in stack.lines) and r["loop_mode"] == "realtime",
+          "a real-time run keeps the policy's silence thresholds (no lock-step)")
     check(r["e2e_latency_us"]["count"] > 0 and r["e2e_latency_us"]["p50"] > 0, "end-to-end latency measured")
     check(not harness.events(r, "e-stop") and not harness.events(r, "controlled-stop"),
           "no stop during a normal run")
