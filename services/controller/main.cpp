@@ -171,6 +171,9 @@ int main(int argc, char** argv) {
     // behind the joint stream.
     exo::rt::SamplePairing<exo_JointState, exo_HumanEstimate> pairing(5);
     exo::rt::Latest<exo_StiffnessSetpoint> stiffness;
+    // Lock-step: the planner's set points of the last samples, by sample (see the tele cycle).
+    std::array<exo::rt::Latest<exo_StiffnessSetpoint>, 4> recent_stiffness;
+    const bool lockstep = svc.options().lockstep;
     // Operator -> cycle: the newest accepted parameter change; cycle -> operator: its state.
     exo::rt::Latest<ParameterChange> pending_change;
     uint64_t applied_change_version = 0;
@@ -235,8 +238,16 @@ int main(int argc, char** argv) {
         c.internals[0] = o.mass, c.internals[1] = o.damping, c.internals[2] = o.stiffness;
         state_snapshot.store(AssistState{r->state});
       } else if (auto* t = std::get_if<TeleSlot>(&slot); t && is_assist(m)) {
+        // Real time: the newest set point, if at most 50 samples old. Lock-step: the planner's set
+        // point of sample k - 2, which is always here by joint state k, so the run does not
+        // depend on timing: the device waited for the planner's k - 1 before making k, and the
+        // planner wrote k - 1 after k - 2 had gone to every reader (one socket brings a Cyclone
+        // participant its samples in order).
         exo_StiffnessSetpoint sp{};
-        const bool have = stiffness.load(sp) && joint.source_seq - std::min(joint.source_seq, sp.source_seq) <= 50;
+        const bool have =
+            lockstep ? joint.source_seq > 2 && recent_stiffness[(joint.source_seq - 2) % 4].load(sp) &&
+                           sp.source_seq == joint.source_seq - 2
+                     : stiffness.load(sp) && joint.source_seq - std::min(joint.source_seq, sp.source_seq) <= 50;
         if (!have) tele_without_setpoint.fetch_add(1, std::memory_order_relaxed);
         // Without a recent set point (planner gone) the impedance has no stiffness: damping only.
         const auto o = t->controller.step(
@@ -303,7 +314,11 @@ int main(int argc, char** argv) {
     if (config->tele)
       stiffness_reader.emplace(svc.reader<exo_StiffnessSetpoint>(
           exo::rt::topics::kStiffnessSetpoint,
-          [&](const exo_StiffnessSetpoint& s, const exo::rt::SampleMeta&) { stiffness.store(s); }, {}, false));
+          [&](const exo_StiffnessSetpoint& s, const exo::rt::SampleMeta&) {
+            stiffness.store(s);
+            recent_stiffness[s.source_seq % 4].store(s);
+          },
+          {}, false));
 
     auto answer = [&](const exo_OperatorCommand& cmd, bool accepted, const std::string& reason) {
       exo_CommandReply r{};

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <functional>
 #include <mutex>
 
 #include "exo/common/parse_number.hpp"
@@ -82,8 +83,23 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
   rt::LatencyHistogram e2e;  // sensor sample -> command arrival at the device
   std::atomic<uint64_t> published_seq{0};
   std::atomic<uint64_t> commands_received{0}, commands_early{0};
-  std::mutex step_mu;  // lock-step hand-over between the command listener and the loop only
-  std::condition_variable step_cv;
+  // Lock-step: the command listener and the node's thread take turns running cycles (see the
+  // loop below); this state is theirs alone, under step_mu.
+  std::mutex step_mu;
+  std::condition_variable step_cv;  // the loop is over
+  bool lockstep_running = false;
+  uint64_t lockstep_next = 1;       // the cycle to run next
+  int64_t lockstep_last_ns = 0;     // when the last cycle ran
+  uint64_t lockstep_command_seq = 0, lockstep_setpoint_seq = 0;  // the newest that arrived
+  bool lockstep_awaits_setpoints = false;
+  uint64_t lockstep_setpoints_awaited_from = 0;  // the first cycle that waited for a set point
+  std::function<void()> lockstep_step;
+  // Cycle k runs once the command answering k - 1 is here and, in a run with a stiffness planner,
+  // its set point of k - 1 too: every cycle then uses the same inputs whatever the timing.
+  auto lockstep_ready = [&] {
+    return lockstep_running && lockstep_command_seq + 1 >= lockstep_next &&
+           (!lockstep_awaits_setpoints || lockstep_setpoint_seq + 1 >= lockstep_next);
+  };
 
   auto joint_writer = svc.writer<exo_JointState>(rt::topics::kJointState);
   auto emg_writer = svc.writer<exo_EmgFrame>(rt::topics::kEmgRaw);
@@ -97,8 +113,9 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
           commands_early.fetch_add(1, std::memory_order_relaxed);
         }
         if (opt.lockstep) {
-          { std::lock_guard lk(step_mu); }
-          step_cv.notify_one();
+          std::lock_guard lk(step_mu);
+          lockstep_command_seq = std::max(lockstep_command_seq, c.source_seq);
+          if (lockstep_ready()) lockstep_step();  // here and now
         }
       });
   rt::Latest<TimedSetpoint> latest_setpoint;
@@ -109,6 +126,16 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
       [&](const exo_StiffnessSetpoint& s, const rt::SampleMeta& m) {
         latest_setpoint.store({s, m.received_mono_ns});
         setpoints_received.fetch_add(1, std::memory_order_relaxed);
+        if (opt.lockstep) {
+          std::lock_guard lk(step_mu);
+          lockstep_setpoint_seq = std::max(lockstep_setpoint_seq, s.source_seq);
+          // A planner not yet matched at the loop's start is awaited from its first set point on.
+          if (lockstep_running && !lockstep_awaits_setpoints) {
+            lockstep_awaits_setpoints = true;
+            lockstep_setpoints_awaited_from = lockstep_next;
+          }
+          if (lockstep_ready()) lockstep_step();
+        }
       },
       {}, false);
   auto safety_reader = svc.reader<exo_SafetyState>(
@@ -137,41 +164,16 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
   const int64_t start_realtime = rt::realtime_ns();
   int64_t next = start;
   const int64_t end = opt.duration_s > 0 ? start + static_cast<int64_t>(opt.duration_s * 1e9) : INT64_MAX;
-  // A cycle whose EMG went out ahead (Device::next_emg) is run even after a stop request or the
-  // end of the duration, so every published EMG frame has its joint state; it runs with the
-  // newest command there is.
-  for (uint64_t k = 1; !rt::Service::stop_requested() || emg_sent_ahead == k; ++k) {
-    if (opt.lockstep) {
-      if (k > 1) {
-        std::unique_lock lk(step_mu);
-        const bool got = step_cv.wait_for(lk, std::chrono::nanoseconds(opt.lockstep_timeout_ns), [&] {
-          TimedCommand c{};
-          return rt::Service::stop_requested() ||
-                 (latest_command.load(c) && c.command.source_seq >= k - 1);
-        });
-        if (!got) ++lockstep_timeouts;
-      }
-    } else if (device.paced()) {
-      if (!device.wait_cycle(opt.paced_timeout_ns)) {
-        device_stopped = true;
-        break;
-      }
-      // Lateness of a paced loop: how far the sample's arrival is from the nominal period.
-      const int64_t woke = rt::mono_ns();
-      if (k > 1) svc.stats().lateness.record_ns(std::max<int64_t>(0, (woke - last_wake) - opt.period_ns));
-      last_wake = woke;
-    } else {
-      next += opt.period_ns;
-      rt::sleep_until_mono(next);
-      const int64_t woke = rt::mono_ns();
-      svc.stats().lateness.record_ns(woke - next);
-      if (woke - next > 50 * opt.period_ns) next = woke;  // after a stall, do not burst to catch up
-    }
+  // Cycle k: the watchdog, the device's step, the samples out. False once the loop is over (the
+  // duration ended, the device finished). A cycle whose EMG went out ahead (Device::next_emg) is
+  // run even after a stop request or the end of the duration, so every published EMG frame has
+  // its joint state; it runs with the newest command there is.
+  auto cycle = [&](uint64_t k) -> bool {
     const int64_t now = rt::mono_ns();
-    if (now > end && emg_sent_ahead != k) break;
+    if (now > end && emg_sent_ahead != k) return false;
     if (device.finished()) {
       device_stopped = true;
-      break;
+      return false;
     }
 
     TimedCommand tc{};
@@ -180,16 +182,18 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
     const bool have_safety = latest_safety.load(ts);
     if (have_command && tc.command.source_seq == k - 1) ++commands_applied;
 
+    // Lock-step: the age of an input answering sample `seq` is counted in cycles (how many
+    // samples it is behind), not in host time, so a host that descheduled the device between two
+    // steps cannot trip the watchdog or drop a set point and change the run; one answering the
+    // previous sample is fresh.
+    auto lockstep_age_ns = [&](uint64_t seq) {
+      return static_cast<int64_t>((k - 1) - std::min(k - 1, seq)) * opt.period_ns;
+    };
     WatchdogInput wi;
     wi.now_ns = now;
     wi.have_command = have_command;
-    // Lock-step: a command's age is counted in cycles (how many samples it is behind), not in
-    // host time, so a host that descheduled the device between two steps cannot trip the
-    // watchdog and change the run; one answering the previous sample is fresh.
     wi.command_arrival_ns =
-        opt.lockstep && have_command
-            ? now - static_cast<int64_t>((k - 1) - std::min(k - 1, tc.command.source_seq)) * opt.period_ns
-            : tc.arrival_ns;
+        opt.lockstep && have_command ? now - lockstep_age_ns(tc.command.source_seq) : tc.arrival_ns;
     wi.motor_mode = tc.command.motor_mode;
     wi.torque_ref_nm = tc.command.torque_ref_nm;
     wi.have_safety_state = have_safety;
@@ -208,7 +212,9 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
 
     Command command{wo.motor_on, wo.torque_ref_nm, false, {}};
     TimedSetpoint tsp{};
-    if (latest_setpoint.load(tsp) && now - tsp.arrival_ns <= opt.stiffness_timeout_ns) {
+    const bool have_setpoint = latest_setpoint.load(tsp);
+    const int64_t setpoint_age_ns = opt.lockstep ? lockstep_age_ns(tsp.setpoint.source_seq) : now - tsp.arrival_ns;
+    if (have_setpoint && setpoint_age_ns <= opt.stiffness_timeout_ns) {
       command.have_stiffness = true;
       command.stiffness = tsp.setpoint;
     }
@@ -248,6 +254,61 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
     }
     svc.stats().compute.record_ns(rt::mono_ns() - now);
     svc.stats().cycles.fetch_add(1, std::memory_order_relaxed);
+    return true;
+  };
+
+  if (opt.lockstep) {
+    // Lock-step: cycle k runs in the command listener as soon as the command answering k - 1
+    // arrives (one wake-up less per cycle than handing over to this thread, and a wake-up is
+    // most of a cycle's cost here). This thread runs cycle 1, a cycle whose command did not come
+    // within the lock-step timeout, and the end of the loop.
+    lockstep_step = [&] {
+      const uint64_t k = lockstep_next;
+      if ((rt::Service::stop_requested() && emg_sent_ahead != k) || !cycle(k)) {
+        lockstep_running = false;
+        step_cv.notify_one();
+        return;
+      }
+      ++lockstep_next;
+      lockstep_last_ns = rt::mono_ns();
+    };
+    std::unique_lock lk(step_mu);
+    // The run's services are all active by now (exoctl starts the device last): a planner's set
+    // points are matched if it has one.
+    lockstep_awaits_setpoints = setpoint_reader.raw().matched_writers() > 0;
+    if (lockstep_awaits_setpoints) lockstep_setpoints_awaited_from = 1;
+    lockstep_running = true;
+    lockstep_step();
+    while (lockstep_running) {
+      const int64_t waited = rt::mono_ns() - lockstep_last_ns;
+      if (rt::Service::stop_requested() || waited >= opt.lockstep_timeout_ns) {
+        if (!rt::Service::stop_requested()) ++lockstep_timeouts;
+        lockstep_step();
+        continue;
+      }
+      // Woken only at the end of the loop: a cycle run by the listener does not notify.
+      step_cv.wait_for(lk, std::chrono::nanoseconds(std::min<int64_t>(opt.lockstep_timeout_ns - waited, 20'000'000)));
+    }
+  } else {
+    for (uint64_t k = 1; !rt::Service::stop_requested(); ++k) {
+      if (device.paced()) {
+        if (!device.wait_cycle(opt.paced_timeout_ns)) {
+          device_stopped = true;
+          break;
+        }
+        // Lateness of a paced loop: how far the sample's arrival is from the nominal period.
+        const int64_t woke = rt::mono_ns();
+        if (k > 1) svc.stats().lateness.record_ns(std::max<int64_t>(0, (woke - last_wake) - opt.period_ns));
+        last_wake = woke;
+      } else {
+        next += opt.period_ns;
+        rt::sleep_until_mono(next);
+        const int64_t woke = rt::mono_ns();
+        svc.stats().lateness.record_ns(woke - next);
+        if (woke - next > 50 * opt.period_ns) next = woke;  // after a stall, do not burst to catch up
+      }
+      if (!cycle(k)) break;
+    }
   }
   const double duration_s = static_cast<double>(rt::mono_ns() - start) * 1e-9;
 
@@ -271,6 +332,7 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
                       {"commands_in_time", commands_early.load()},
                       {"stiffness_setpoints_received", setpoints_received.load()},
                       {"lockstep_timeouts", lockstep_timeouts},
+                      {"lockstep_setpoints_awaited_from_cycle", lockstep_setpoints_awaited_from},
                       {"paced", device.paced()},
                       {"stopped_by_device", device_stopped},
                       {"e2e_latency_us", {{"p50", e2e.quantile_us(0.5)},
