@@ -14,6 +14,7 @@
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -29,9 +30,18 @@ namespace exo::ctl {
 namespace fs = std::filesystem;
 namespace {
 
-// Every experiment runs in lock-step, where a host stall pauses the plant with the rest: the
-// supervisor's silence thresholds are stretched tenfold (safety-supervisor lockstep_silence_scale).
-const std::string kLockstepSupervisor = "safety-supervisor.lockstep_silence_scale=10";
+// What a run of an experiment records: the 1 kHz streams its analysis reads and every slow topic;
+// everything with --record-all. A recorded stream costs a datagram and most of a recorder wake-up
+// per cycle, on a loop whose speed is set by such deliveries (README, "Measured on the development
+// machine").
+std::vector<std::string> recorded_topics(const std::vector<std::string>& streams, const ExperimentOptions& o) {
+  if (o.record_all) return {};
+  std::vector<std::string> topics = streams;
+  for (const char* t : {rt::topics::kSafetyState, rt::topics::kSafetyEvents, rt::topics::kOperatorCommand,
+                        rt::topics::kOperatorReply, rt::topics::kServiceStatus})
+    topics.emplace_back(t);
+  return topics;
+}
 
 std::string exe_dir() {
   std::error_code ec;
@@ -159,8 +169,7 @@ int walking_check(const ExperimentOptions& o, const fs::path& out, const std::st
   constexpr double kWalkS = 30.0, kSkipS = 3.0;
   const std::vector<std::string> overrides = {
       "exo-sim.subject=" + o.subject, "exo-sim.seed=" + std::to_string(o.seed), "exo-sim.mode=lockstep",
-      "exo-sim.stop_after_s=" + fmt(kWalkS, 0), "emg-inference.subject_file=" + fs::absolute(subject_file).string(),
-      kLockstepSupervisor};
+      "exo-sim.stop_after_s=" + fmt(kWalkS, 0), "emg-inference.subject_file=" + fs::absolute(subject_file).string()};
   if (!manifest || !apply_overrides(*manifest, overrides, errors)) {
     for (const auto& e : errors) std::cerr << e << "\n";
     report["walking"] = {{"error", "deploy/sim-knee-msk.yaml not found or refused"}};
@@ -170,6 +179,8 @@ int walking_check(const ExperimentOptions& o, const fs::path& out, const std::st
   run.progress = !o.quiet;
   run.report_path = (out / "walk-run.json").string();
   run.record_path = (out / "walk.h5").string();
+  // estimate_tracking reads the joint states and estimates; with the EMG, the walk can be replayed.
+  run.record_topics = recorded_topics({rt::topics::kEmgRaw, rt::topics::kJointState, rt::topics::kHumanEstimate}, o);
   run.overwrite_recording = true;  // OUT is the experiment's: a rerun replaces its files
   run.domain_override = o.domain;
   std::cout << "\nexoctl experiment calibration: " << kWalkS << " s of walking at 1 km/h on the calibrated model\n" << std::flush;
@@ -354,13 +365,13 @@ bool use_subject_file(Manifest& m, const std::string& subject_file, std::vector<
   return false;
 }
 
+// `streams`: the 1 kHz topics to record (none: no recording).
 RunResult run_once(const std::string& manifest_file, std::vector<std::string> overrides, const ExperimentOptions& o,
-                   const fs::path& out, const std::string& tag, bool record) {
+                   const fs::path& out, const std::string& tag, const std::vector<std::string>& streams) {
   RunResult r;
   const std::string path = o.manifest.empty() ? rt::find_deploy_file(manifest_file) : o.manifest;
   std::vector<std::string> errors;
   auto manifest = path.empty() ? std::nullopt : load_manifest(path, errors);
-  overrides.push_back(kLockstepSupervisor);
   overrides.insert(overrides.end(), o.overrides.begin(), o.overrides.end());
   if (!manifest || !use_subject_file(*manifest, o.subject_file, errors) || !apply_overrides(*manifest, overrides, errors)) {
     for (const auto& e : errors) std::cerr << e << "\n";
@@ -370,7 +381,10 @@ RunResult run_once(const std::string& manifest_file, std::vector<std::string> ov
   RunOptions run;
   run.progress = false;
   run.report_path = (out / (tag + ".json")).string();
-  if (record) run.record_path = (out / (tag + ".h5")).string();
+  if (!streams.empty()) {
+    run.record_path = (out / (tag + ".h5")).string();
+    run.record_topics = recorded_topics(streams, o);
+  }
   run.overwrite_recording = true;  // OUT is the experiment's: a rerun replaces its files
   run.domain_override = o.domain;
   // The summary of each run goes to a log file, the experiment's own progress to the terminal.
@@ -400,15 +414,24 @@ RunResult run_once(const std::string& manifest_file, std::vector<std::string> ov
   return r;
 }
 
+// The streams write_plot_data reads; voluntary plots the wearer's torque only, which the joint
+// state carries.
+const std::vector<std::string> kPlotStreams = {rt::topics::kJointState, rt::topics::kActuatorCommand};
+const std::vector<std::string> kTorquePlotStreams = {rt::topics::kJointState};
+
 // Columns of a recorded run for a plot, from `from_s` for `span_s` (simulated seconds): 1 time,
 // 2 knee angle, 3 reference angle (deg), 4-6 the command's three internals, 7 the wearer's true
-// torque, 8 the exoskeleton's elastic torque (N m).
-bool write_plot_data(const std::string& recording, const fs::path& out, double from_s, double span_s) {
+// torque, 8 the exoskeleton's elastic torque (N m). Without `with_command` (a recording without the
+// commands) columns 3-6 are NaN.
+bool write_plot_data(const std::string& recording, const fs::path& out, double from_s, double span_s,
+                     bool with_command = true) {
   try {
     const auto js = recording::read_topic(recording, "exo/joint_state");
-    const auto cmd = recording::read_topic(recording, "exo/actuator_command");
+    std::optional<recording::RecordedTopic> cmd;
+    if (with_command) cmd = recording::read_topic(recording, "exo/actuator_command");
     std::map<uint64_t, const exo_ActuatorCommand*> by_seq;
-    for (size_t i = 0; i < cmd.rows(); ++i) by_seq[cmd.as<exo_ActuatorCommand>(i).source_seq] = &cmd.as<exo_ActuatorCommand>(i);
+    for (size_t i = 0; cmd && i < cmd->rows(); ++i)
+      by_seq[cmd->as<exo_ActuatorCommand>(i).source_seq] = &cmd->as<exo_ActuatorCommand>(i);
     if (js.rows() == 0) return false;
     const uint64_t first = js.as<exo_JointState>(0).source_seq;
     std::ofstream f(out);
@@ -417,12 +440,17 @@ bool write_plot_data(const std::string& recording, const fs::path& out, double f
       const auto& j = js.as<exo_JointState>(i);
       const double t = static_cast<double>(j.source_seq - first) * 1e-3;
       if (t < from_s || t > from_s + span_s) continue;
-      const auto it = by_seq.find(j.source_seq);
-      if (it == by_seq.end()) continue;
-      const auto& c = *it->second;
-      f << t << " " << j.knee_angle_rad * 180.0 / M_PI << " " << c.reference_angle_rad * 180.0 / M_PI << " " << c.internals[0]
-        << " " << c.internals[1] << " " << c.internals[2] << " " << j.true_human_torque_nm << " " << j.spring_torque_nm
-        << "\n";
+      f << t << " " << j.knee_angle_rad * 180.0 / M_PI;
+      if (with_command) {
+        const auto it = by_seq.find(j.source_seq);
+        if (it == by_seq.end()) continue;
+        const auto& c = *it->second;
+        f << " " << c.reference_angle_rad * 180.0 / M_PI << " " << c.internals[0] << " " << c.internals[1] << " "
+          << c.internals[2];
+      } else {
+        f << " NaN NaN NaN NaN";
+      }
+      f << " " << j.true_human_torque_nm << " " << j.spring_torque_nm << "\n";
     }
     return true;
   } catch (const std::exception& ex) {
@@ -472,7 +500,8 @@ int admittance_experiment(const ExperimentOptions& o, const fs::path& out) {
                                          "exo-sim.stop_after_s=" + fmt(o.trial_s, 3), "controller.mode=" + ctrl};
         if (o.subject_given) sets.push_back("exo-sim.subject=" + o.subject);
         const auto ts = std::chrono::steady_clock::now();
-        const RunResult r = run_once("sim-knee-admittance.yaml", sets, o, out, tag, t == 0);
+        const RunResult r = run_once("sim-knee-admittance.yaml", sets, o, out, tag,
+                                     t == 0 ? kPlotStreams : std::vector<std::string>{});
         ++done;
         const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
         if (r.failure.empty()) {
@@ -576,7 +605,7 @@ int voluntary_experiment(const ExperimentOptions& o, const fs::path& out) {
                                      "controller.w=" + fmt(c.w, 3)};
     if (o.subject_given) sets.push_back("exo-sim.subject=" + o.subject);
     const auto ts = std::chrono::steady_clock::now();
-    const RunResult r = run_once("sim-knee-voluntary.yaml", sets, o, out, tag, true);
+    const RunResult r = run_once("sim-knee-voluntary.yaml", sets, o, out, tag, kTorquePlotStreams);
     const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
     if (!r.failure.empty()) {
       ++failures;
@@ -597,7 +626,8 @@ int voluntary_experiment(const ExperimentOptions& o, const fs::path& out) {
                 << " gait cycles (" << fmt(took, 1) << " s)\n"
                 << std::flush;
     const std::string data = (out / (tag + ".dat")).string();
-    if (write_plot_data((out / (tag + ".h5")).string(), data, std::max(0.0, trial_s - 3.0 * cycle_s), 3.0 * cycle_s))
+    if (write_plot_data((out / (tag + ".h5")).string(), data, std::max(0.0, trial_s - 3.0 * cycle_s), 3.0 * cycle_s,
+                        o.record_all))
       plot_script += std::string(i ? ", " : "") + "'" + data + "' using 1:7 with lines lw 2 title '" +
                      (c.worn ? "w = " + c.key : std::string("without the exoskeleton")) + "'";
   }
@@ -653,6 +683,10 @@ int voluntary_experiment(const ExperimentOptions& o, const fs::path& out) {
   std::cout << md.str() << "report " << (out / "report.json").string() << "\n";
   return failures ? 3 : 0;
 }
+
+// The streams stand_up_samples reads.
+const std::vector<std::string> kStandUpStreams = {rt::topics::kJointState, rt::topics::kHumanEstimate,
+                                                  rt::topics::kActuatorCommand, rt::topics::kStiffnessSetpoint};
 
 // One sample of a stand-up run, the topics paired by source_seq.
 struct StandUpSample {
@@ -723,7 +757,7 @@ int tele_impedance_experiment(const ExperimentOptions& o, const fs::path& out) {
   sets.push_back("controller.mode=transparent");
   sets.push_back("controller.assist=tele-impedance");
   if (!o.quiet) std::cout << "tele-impedance: [1/2] STI range, exoskeleton transparent\n" << std::flush;
-  const RunResult range_run = run_once("sim-knee-tele-impedance.yaml", sets, o, out, "run-sti-range", true);
+  const RunResult range_run = run_once("sim-knee-tele-impedance.yaml", sets, o, out, "run-sti-range", kStandUpStreams);
   if (!range_run.failure.empty()) return fail("run-sti-range", range_run);
   simulated += range_run.report.value("cycles", 0.0) * 1e-3;
   std::vector<double> sti;
@@ -743,7 +777,7 @@ int tele_impedance_experiment(const ExperimentOptions& o, const fs::path& out) {
   if (!o.quiet)
     std::cout << "tele-impedance: [2/2] tele-impedance, STI " << fmt(sti_lo, 1) << ".." << fmt(sti_hi, 1)
               << " N m onto 0..200 N m/rad\n" << std::flush;
-  const RunResult r = run_once("sim-knee-tele-impedance.yaml", sets, o, out, "run-tele-impedance", true);
+  const RunResult r = run_once("sim-knee-tele-impedance.yaml", sets, o, out, "run-tele-impedance", kStandUpStreams);
   if (!r.failure.empty()) return fail("run-tele-impedance", r);
   simulated += r.report.value("cycles", 0.0) * 1e-3;
   const auto samples = stand_up_samples((out / "run-tele-impedance.h5").string());
@@ -883,7 +917,7 @@ int run_experiment(const ExperimentOptions& o) {
     return 2;
   }
   std::vector<std::string> overrides = {"exo-sim.subject=" + o.subject, "exo-sim.seed=" + std::to_string(o.seed),
-                                        "exo-sim.mode=lockstep", kLockstepSupervisor};
+                                        "exo-sim.mode=lockstep"};
   overrides.insert(overrides.end(), o.overrides.begin(), o.overrides.end());
   auto manifest = checked_manifest(manifest_path, overrides);
   if (!manifest) return 2;
@@ -899,6 +933,7 @@ int run_experiment(const ExperimentOptions& o) {
   run.progress = !o.quiet;
   run.report_path = (out / "run.json").string();
   run.record_path = o.record_path.empty() ? (out / "session.h5").string() : o.record_path;
+  run.record_topics = recorded_topics({rt::topics::kEmgRaw, rt::topics::kJointState}, o);  // exo-calibrate's
   run.overwrite_recording = o.record_path.empty();  // a --record file of the user's is not replaced
   run.domain_override = o.domain;
   std::cout << "exoctl experiment " << o.name << ": subject " << o.subject << ", seed " << o.seed << ", "

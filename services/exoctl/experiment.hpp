@@ -20,6 +20,8 @@ struct ExperimentOptions {
   // (1 Hz) fits the slow protocol as well but lags gait by ~0.2 s once the model runs online.
   std::string chain = "karavas";
   bool quiet = false;
+  // Record every topic, not only the 1 kHz streams the analysis reads.
+  bool record_all = false;
   std::vector<std::string> overrides;  // more SERVICE.KEY=VALUE
   // admittance: the walking speeds (default 1 and 2 km/h, Chen's), trials per controller and
   // speed, and each trial's simulated duration (Chen: 5 trials of 3 min). voluntary: one speed

@@ -206,6 +206,9 @@ int main(int argc, char** argv) {
   experiment->add_option("--chain", exp.chain, "calibration: EMG chain of the fitted model (karavas, zhu, chen, vantilt)")
       ->check(CLI::IsMember({"karavas", "zhu", "chen", "vantilt"}));
   experiment->add_flag("--no-fit", [&exp](int64_t) { exp.fit = false; }, "calibration: record the session only");
+  experiment->add_flag("--record-all", exp.record_all,
+                       "record every topic in each run's HDF5 file (default: the 1 kHz streams the analysis reads, "
+                       "and every slow topic)");
   experiment->add_flag("--quiet", exp.quiet, "no progress lines");
 
   auto* calibrate = app.add_subcommand(

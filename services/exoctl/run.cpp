@@ -67,6 +67,20 @@ rt::DiscoveryConfig discovery_config(const Manifest& m, const HostSpec& host, co
 
 namespace {
 
+// The device of a manifest (simulator or hardware gateway) is the loop's clock.
+bool is_device(const ServiceSpec& s) {
+  return s.executable == "exo-sim" || s.executable == "exo-gateway" || s.executable == "exo-replay";
+}
+
+// A run whose device runs lock-step: every service is told (--lockstep), since their QoS must agree.
+bool lockstep_run(const Manifest& m) {
+  return std::any_of(m.services.begin(), m.services.end(), [](const ServiceSpec& s) {
+    return is_device(s) && std::any_of(s.params.begin(), s.params.end(), [](const auto& kv) {
+             return kv.first == "mode" && kv.second == "lockstep";
+           });
+  });
+}
+
 std::vector<std::string> service_argv(const Manifest& m, const ServiceSpec& s, const HostSpec& host,
                                       const RunOptions& o, const std::string& stats_path,
                                       const std::vector<std::string>& peers) {
@@ -98,6 +112,7 @@ std::vector<std::string> service_argv(const Manifest& m, const ServiceSpec& s, c
     a.push_back("--peers");
     a.push_back(join(peers));
   }
+  if (lockstep_run(m)) a.push_back("--lockstep");
   for (const auto& [k, v] : s.params) {
     a.push_back("-p");
     a.push_back(k + "=" + v);
@@ -176,11 +191,6 @@ std::string find_on_path(const std::string& name) {
   return "";
 }
 
-// The device of a manifest (simulator or hardware gateway) is the loop's clock.
-bool is_device(const ServiceSpec& s) {
-  return s.executable == "exo-sim" || s.executable == "exo-gateway" || s.executable == "exo-replay";
-}
-
 nlohmann::json read_json(const std::string& path) {
   std::ifstream in(path);
   if (!in) return nullptr;
@@ -201,15 +211,21 @@ std::string fmt_us(double us) {
 }  // namespace
 
 int check_services(const Manifest& m, const std::vector<const ServiceSpec*>& services, const RunOptions& o) {
-  // Every service validates its own parameters first, so nothing starts if any is wrong.
-  int failures = 0;
+  // Every service validates its own parameters first, so nothing starts if any is wrong. All at
+  // once (each prefixes its messages with its name): a run's start-up is a tenth of a short
+  // lock-step run.
+  std::vector<pid_t> pids;
   for (const ServiceSpec* s : services) {
     const HostSpec& host = *std::find_if(m.hosts.begin(), m.hosts.end(), [&](const HostSpec& h) { return h.name == s->host; });
     auto argv = service_argv(m, *s, host, o, "/dev/null", {});
     argv.push_back("--check-config");
-    const pid_t pid = spawn(argv);
+    pids.push_back(spawn(argv));
+  }
+  int failures = 0;
+  for (size_t i = 0; i < services.size(); ++i) {
+    const ServiceSpec* s = services[i];
     int status = 0;
-    waitpid(pid, &status, 0);
+    waitpid(pids[i], &status, 0);
     const int code = decode_status(status);
     if (code != 0) {
       if (s->line > 0)
@@ -239,6 +255,10 @@ int run_manifest(const Manifest& m, const RunOptions& o) {
     recorder_spec.host = selected.front()->host;
     recorder_spec.extra_args = {"--out", o.record_path, "--manifest", m.path};
     if (o.overwrite_recording) recorder_spec.extra_args.push_back("--overwrite");
+    if (!o.record_topics.empty()) {
+      recorder_spec.extra_args.push_back("--topics");
+      recorder_spec.extra_args.insert(recorder_spec.extra_args.end(), o.record_topics.begin(), o.record_topics.end());
+    }
     selected.insert(selected.begin(), &recorder_spec);
   }
   // Every service (and the recorder: an existing or unwritable file) checks its configuration
@@ -613,7 +633,8 @@ void print_summary(const nlohmann::json& r, std::ostream& out) {
     out << (any ? ", " : "") << t << " " << n.get<uint64_t>() << " missed";
     any = true;
   }
-  out << (any ? "" : "no deadline missed") << " (all readers)\n";
+  out << (any ? "" : "no deadline missed") << " (all readers"
+      << (r.value("loop_mode", "") == "lockstep" ? "; lock-step: the 1 kHz streams carry none" : "") << ")\n";
   const nlohmann::json ev = r.value("safety_events", nlohmann::json::array());
   out << "safety:      " << ev.size() << " event(s)\n";
   for (const auto& e : ev)

@@ -20,6 +20,7 @@ struct RunOptions {
   double startup_timeout_s = 30.0;
   bool progress = true;
   std::string record_path;  // also run a recorder writing every topic to this HDF5 file
+  std::vector<std::string> record_topics;  // only these topics (empty: every topic)
   bool overwrite_recording = false;  // replace record_path if it exists (else refused)
 };
 
