@@ -134,6 +134,11 @@ def main():
               f"{r['commands_applied_pct']:7.2f}% {rate:9.0f} {misses:7d} {cpu:16.1f}")
         print("    CPU per service: " + ", ".join(f"{n} {c:.1f}" for n, c in sorted(r["steady_cpu_percent"].items())))
         print("    deadline misses: " + (", ".join(f"{t} {n}" for t, n in r["deadline_misses"].items() if n) or "none"))
+        if name.endswith("lockstep") and rate and ref:
+            # A lock-step cycle is two hops (sim -> controller -> sim; the estimate is made
+            # meanwhile): against ddsperf's round trip, which is two hops with one reader each.
+            cycle_us = 1e6 / rate
+            print(f"    lock-step cycle {cycle_us:.0f} us = {cycle_us / (2 * ref['one_way_p50_us']):.2f} x ddsperf's round trip")
     if a.out:
         with open(a.out, "w") as f:
             json.dump(results, f, indent=2)
