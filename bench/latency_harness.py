@@ -111,7 +111,10 @@ def main():
     for name, manifest, sets in [
             ("cyclone", "sim-knee.yaml", ()),
             ("mixed", "sim-knee-mixed.yaml", ()),
-            ("cyclone-lockstep", "sim-knee.yaml", ("exo-sim.mode=lockstep",))]:
+            ("cyclone-lockstep", "sim-knee.yaml", ("exo-sim.mode=lockstep",)),
+            # Karavas's stack as `exoctl experiment tele-impedance` runs it: six processes.
+            ("tele-lockstep", "sim-knee-tele-impedance.yaml",
+             ("exo-sim.mode=lockstep", "exo-sim.scenario=stand-up", "exo-sim.stand_up_repetitions=50"))]:
         print(f"running {name} for {a.duration} s ...", flush=True)
         results[name] = run_stack(a.bin_dir, os.path.join(SOURCE, "deploy", manifest), a.duration, a.domain, sets)
 
@@ -123,7 +126,11 @@ def main():
               f"CPU of the ping process (1 send + 1 receive per ms) {ref['ping_process_cpu_percent']} %")
     print(f"{'stack':18} {'e2e p50':>9} {'p99':>9} {'max':>9} {'x ddsperf 3 hops':>17} {'in time':>8} "
           f"{'cycles/s':>9} {'misses':>7} {'CPU % of 1 core':>16}")
-    for name in ("cyclone", "mixed", "cyclone-lockstep"):
+    # The hops of a lock-step cycle: sim -> controller -> sim (the estimate is made meanwhile);
+    # in the tele-impedance stack sim -> emg-inference -> controller -> sim, the planner's set
+    # point made beside the controller's command.
+    lockstep_hops = {"cyclone-lockstep": 2, "tele-lockstep": 3}
+    for name in ("cyclone", "mixed", "cyclone-lockstep", "tele-lockstep"):
         r = results[name]
         l = r["e2e_latency_us"]
         ratio = l["p50"] / (3 * ref["one_way_p50_us"]) if ref else float("nan")
@@ -134,11 +141,12 @@ def main():
               f"{r['commands_applied_pct']:7.2f}% {rate:9.0f} {misses:7d} {cpu:16.1f}")
         print("    CPU per service: " + ", ".join(f"{n} {c:.1f}" for n, c in sorted(r["steady_cpu_percent"].items())))
         print("    deadline misses: " + (", ".join(f"{t} {n}" for t, n in r["deadline_misses"].items() if n) or "none"))
-        if name.endswith("lockstep") and rate and ref:
-            # A lock-step cycle is two hops (sim -> controller -> sim; the estimate is made
-            # meanwhile): against ddsperf's round trip, which is two hops with one reader each.
+        if name in lockstep_hops and rate and ref:
+            # Against ddsperf's hop, which has one reader where the stack's streams have 2-4.
             cycle_us = 1e6 / rate
-            print(f"    lock-step cycle {cycle_us:.0f} us = {cycle_us / (2 * ref['one_way_p50_us']):.2f} x ddsperf's round trip")
+            hops = lockstep_hops[name]
+            print(f"    lock-step cycle {cycle_us:.0f} us = {cycle_us / (hops * ref['one_way_p50_us']):.2f} x ddsperf's "
+                  f"{hops} hops, {cycle_us / (2 * ref['one_way_p50_us']):.2f} x its round trip")
     if a.out:
         with open(a.out, "w") as f:
             json.dump(results, f, indent=2)
