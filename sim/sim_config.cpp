@@ -16,7 +16,8 @@ std::optional<SimConfig> from_params(const std::vector<std::string>& params,
                                      "initial_stiffness_nm_per_rad", "subject", "scenario",
                                      "calibration_cycle_s", "calibration_trials_per_level", "calibration_mvc",
                                      "stand_up_repetitions", "stand_up_duration_s", "stop_after_s", "exoskeleton",
-                                     "electromechanical_delay_ms"};
+                                     "electromechanical_delay_ms", "exo_shank_mass_kg", "exo_shank_com_m",
+                                     "exo_shank_inertia_kg_m2"};
   for (auto& n : device::node_param_names(true)) known.push_back(n);
   const size_t before = errors.size();
   auto kv = rt::parse_params(params, known, errors);
@@ -73,9 +74,15 @@ std::optional<SimConfig> from_params(const std::vector<std::string>& params,
       if (kv.count(k))
         errors.push_back(std::string("parameter ") + k + ": only with scenario=stand-up");
   if (number_param(kv, "speed_kmh", 0.1, 6.0, v, errors)) c.plant.gait.speed_kmh = v;
+  // Another exoskeleton's shank-side link than Vantilt's (a lighter Bowden-driven one, say).
+  if (number_param(kv, "exo_shank_mass_kg", 0, 20, v, errors)) c.plant.exo_segment.mass_kg = v;
+  if (number_param(kv, "exo_shank_com_m", 0, 0.6, v, errors)) c.plant.exo_segment.com_from_knee_m = v;
+  if (number_param(kv, "exo_shank_inertia_kg_m2", 0, 1, v, errors)) c.plant.exo_segment.inertia_com_kg_m2 = v;
   if (auto it = kv.find("exoskeleton"); it != kv.end()) {
     if (it->second == "removed") {
-      c.plant.exoskeleton_worn = false;  // Zhu's baseline: the wearer walks without it
+      // Zhu's baseline: the wearer walks without it, whatever its link (so an experiment's
+      // conditions can share one set of exo_shank_* parameters with its baseline).
+      c.plant.exoskeleton_worn = false;
       c.plant.exo_segment = {0.0, 0.0, 0.0};
     } else if (it->second != "worn") {
       errors.push_back("parameter exoskeleton='" + it->second + "': expected worn or removed");

@@ -472,7 +472,7 @@ int admittance_experiment(const ExperimentOptions& o, const fs::path& out) {
   const std::vector<double> speeds = o.speeds_kmh.empty() ? std::vector<double>{1.0, 2.0} : o.speeds_kmh;
   nlohmann::json report = {{"experiment", "admittance"}, {"seed", o.seed}, {"trials", o.trials}, {"trial_s", o.trial_s},
                            {"subject", o.subject_given ? o.subject : "default"},
-                           {"emg_model", emg_model(o)}};
+                           {"emg_model", emg_model(o)}, {"overrides", o.overrides}};
   // Chen et al. Sec. V-B: RMSE reference vs actual knee angle, RBFAAC vs FixedAAC.
   report["paper"] = {{"source", "Chen et al. (seed 000) Sec. V-B"},
                      {"rmse_deg", {{"1", {{"rbfaac", 1.56}, {"fixed", 2.99}}}, {"2", {{"rbfaac", 0.92}, {"fixed", 2.74}}}}},
@@ -581,7 +581,7 @@ int voluntary_experiment(const ExperimentOptions& o, const fs::path& out) {
                                              {"0.2", 0.2, true}, {"0.3", 0.3, true}};
   nlohmann::json report = {{"experiment", "voluntary"}, {"seed", o.seed}, {"speed_kmh", speed}, {"condition_s", trial_s},
                            {"subject", o.subject_given ? o.subject : "default"}, {"skipped_gait_cycles", kSkipCycles},
-                           {"emg_model", emg_model(o)}};
+                           {"emg_model", emg_model(o)}, {"overrides", o.overrides}};
   report["paper"] = {{"source", "Zhu et al. (seed 002) Table IV, RMS in N m (eq. 23), efficiency in % (eq. 24), 1 m/s"},
                      {"s1", {{"rms_nm", {{"baseline", 19.1004}, {"0", 20.5269}, {"0.1", 17.0152}, {"0.2", 16.2518}, {"0.3", 15.0040}}},
                              {"efficiency_pct", {{"0", -7.47}, {"0.1", 10.92}, {"0.2", 14.91}, {"0.3", 21.45}}}}},
@@ -732,7 +732,7 @@ int tele_impedance_experiment(const ExperimentOptions& o, const fs::path& out) {
   const int repetitions = o.trials_given ? o.trials : 3;
   nlohmann::json report = {{"experiment", "tele-impedance"}, {"seed", o.seed}, {"stand_ups", repetitions},
                            {"subject", o.subject_given ? o.subject : "default"},
-                           {"emg_model", emg_model(o)}};
+                           {"emg_model", emg_model(o)}, {"overrides", o.overrides}};
   report["paper"] = {{"source", "Karavas et al. (seed 001) Sec. V-B, Fig. 9-10"},
                      {"stiffness_range_nm_per_rad", {0, 200}},
                      {"assist_torque_nm", 20},
@@ -944,7 +944,7 @@ int run_experiment(const ExperimentOptions& o) {
   const double session_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   nlohmann::json run_report;
   std::ifstream(run.report_path) >> run_report;
-  nlohmann::json report = {{"experiment", o.name}, {"subject", o.subject}, {"seed", o.seed}, {"manifest", manifest_path}};
+  nlohmann::json report = {{"experiment", o.name}, {"subject", o.subject}, {"seed", o.seed}, {"manifest", manifest_path}, {"overrides", o.overrides}};
   const double cycles = run_report.value("cycles", 0.0);
   report["session"] = {{"recording", run.record_path}, {"seconds", session_s}, {"simulated_s", cycles * 1e-3},
                        {"exit_code", rc}, {"stop_reason", run_report.value("stop_reason", std::string())},

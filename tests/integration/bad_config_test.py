@@ -57,7 +57,8 @@ def test(bin_dir, source_dir, domain):
 
     manifest = os.path.join(source_dir, "deploy", "sim-knee.yaml")
     for override, words in [("controller.mass=-1", "mass"), ("exo-sim.speed_kmhh=2", "unknown parameter 'speed_kmhh'"),
-                            ("exo-sim.speed_kmh=fast", "not a number"), ("nobody.x=1", "no service 'nobody'")]:
+                            ("exo-sim.speed_kmh=fast", "not a number"),
+                            ("exo-sim.exo_shank_mass_kg=50", "exo_shank_mass_kg=50: out of range"), ("nobody.x=1", "no service 'nobody'")]:
         r = run([exoctl, "run", manifest, "--domain", str(domain), "--duration", "2", "--set", override])
         msg = r.stdout + r.stderr
         check(r.returncode == 2, f"--set {override}: refused with exit code 2 (got {r.returncode})")

@@ -114,11 +114,15 @@ def test(bin_dir, source_dir, domain):
     check(t["stiffness_reference_vs_sti_correlation"] > 0.9,
           f"the stiffness reference follows the STI while rising (r = {t['stiffness_reference_vs_sti_correlation']:.3f})")
     # Six processes and a planner whose set points the device and the controller use: the same
-    # seed still gives the same numbers, to the last digit.
-    code, t2 = experiment(exoctl, "tele-impedance", os.path.join(tmp, "t2"), domain, "--trials", "1", "--seed", "3")
+    # seed still gives the same numbers, to the last digit (here with Vantilt's shank link, the
+    # default, stated as an override: the report keeps it).
+    link = "exo-sim.exo_shank_mass_kg=1.96"
+    code, t2 = experiment(exoctl, "tele-impedance", os.path.join(tmp, "t2"), domain, "--trials", "1", "--seed", "3",
+                          "--set", link)
     same = code == 0 and all(t2[k] == t[k] for k in ("peak_assist_nm", "stiffness_reference_vs_sti_correlation", "sti_range_nm"))
     check(same, f"tele-impedance: the same seed gives the same numbers ({t['peak_assist_nm']!r} and "
                 f"{t2.get('peak_assist_nm') if t2 else None!r} N m)")
+    check(t["overrides"] == [] and t2 and t2["overrides"] == [link], "the report keeps the run's overrides")
     check(5 < t["peak_assist_nm"] < 80, f"peak assistive torque {t['peak_assist_nm']:.1f} N m")
     check(t["paper"]["assist_torque_nm"] == 20, "Karavas's numbers beside ours")
     check(os.path.getsize(os.path.join(out, "tele-impedance.png")) > 1000, "plot tele-impedance.png")
