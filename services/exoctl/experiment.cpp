@@ -70,6 +70,15 @@ int spawn_and_wait(const std::string& program, const std::vector<std::string>& a
   return spawn_and_wait_path(exe_dir() + "/" + program, args);
 }
 
+// The report's line of the run's --set overrides (none: no line), so a reader sees what differed
+// from the manifests.
+std::string overrides_md(const ExperimentOptions& o) {
+  if (o.overrides.empty()) return "";
+  std::string line = "Overrides:";
+  for (const auto& kv : o.overrides) line += (line.back() == ':' ? " `" : ", `") + kv + "`";
+  return line + ".\n\n";
+}
+
 // Zhu et al. (seed 002) Table III, for the report's side-by-side.
 struct PaperRow {
   const char* subject;
@@ -251,6 +260,7 @@ int calibration_experiment(const ExperimentOptions& o, const fs::path& out, nloh
   report["table_iii"] = rows;
   std::ostringstream md;
   md << "# Calibration of simulated subject " << o.subject << " (seed " << o.seed << ", EMG chain " << o.chain << ")\n\n"
+     << overrides_md(o)
      << "Held-out (odd) trials after fitting the even ones; Zhu et al. Table III beside ours.\n\n"
      << "| group | sigma (ours / Zhu) | RMSE N m (ours / Zhu) | NRMSE % (ours / Zhu) | CC (ours / Zhu) | NRMSE % nominal |\n"
      << "|---|---|---|---|---|---|\n";
@@ -411,6 +421,15 @@ RunResult run_once(const std::string& manifest_file, std::vector<std::string> ov
       if (s.value("exit_code", 0) != 0)
         r.failure += "; " + s.value("name", std::string("?")) + " exited " + std::to_string(s.value("exit_code", 0));
   }
+  // A cycle the device ran without its answer (the lock-step timeout) depends on the host's
+  // timing: the run is not reproducible to the digit, and says so.
+  uint64_t timeouts = 0;
+  for (const auto& [name, s] : r.report.value("per_service", nlohmann::json::object()).items())
+    if (s.contains("device")) timeouts += s["device"].value("lockstep_timeouts", uint64_t{0});
+  if (timeouts > 0)
+    std::cerr << "experiment: " << tag << ": the device ran " << timeouts
+              << " cycle(s) without their answer (lock-step timeout): this run's numbers depend on the host's timing ("
+              << (out / (tag + ".json")).string() << ")\n";
   return r;
 }
 
@@ -482,6 +501,7 @@ int admittance_experiment(const ExperimentOptions& o, const fs::path& out) {
   const int total = static_cast<int>(speeds.size()) * o.trials * 2;
   std::ostringstream md;
   md << "# Admittance: RBFAAC vs FixedAAC (Chen et al. Sec. V-B)\n\n"
+     << overrides_md(o)
      << o.trials << " trials of " << fmt(o.trial_s, 0) << " s per controller and speed, lock-step, seed " << o.seed
      << "; RMSE between the reference and the actual knee angle.\n\n"
      << "| speed | RBFAAC RMSE deg (ours / Chen) | FixedAAC RMSE deg (ours / Chen) | reduction % (ours / Chen) | paired t-test |\n"
@@ -635,7 +655,7 @@ int voluntary_experiment(const ExperimentOptions& o, const fs::path& out) {
   // Efficiency per w against the baseline's mean RMS; its SD over the cycles of that w.
   const MeanSd base = mean_sd(per_cycle["baseline"]);
   std::ostringstream md;
-  md << "# Voluntary assistance (Zhu et al. Sec. IV-B)\n\nWalking at " << fmt(speed, 1) << " km/h, " << fmt(trial_s, 0)
+  md << "# Voluntary assistance (Zhu et al. Sec. IV-B)\n\n" << overrides_md(o) << "Walking at " << fmt(speed, 1) << " km/h, " << fmt(trial_s, 0)
      << " s per condition, lock-step, seed " << o.seed << ", subject " << report["subject"].get<std::string>() << " ("
      << fmt(body_mass, 0) << " kg" << (o.subject_file.empty() ? "" : ", estimated with the calibrated model " + o.subject_file)
      << "); the wearer's true muscle torque, RMS per gait cycle (eq. 23; first " << kSkipCycles
@@ -826,7 +846,7 @@ int tele_impedance_experiment(const ExperimentOptions& o, const fs::path& out) {
   report["speed_vs_real_time"] = took > 0 ? simulated / took : 0.0;
   report["plots"] = plotted;
   std::ostringstream md;
-  md << "# Tele-impedance while standing up (Karavas et al. Sec. V-B)\n\n" << repetitions
+  md << "# Tele-impedance while standing up (Karavas et al. Sec. V-B)\n\n" << overrides_md(o) << repetitions
      << " stand-ups, lock-step, seed " << o.seed << ", subject " << report["subject"].get<std::string>()
      << "; the STI range on the task from a run with the exoskeleton transparent (1st..99th percentile "
      << fmt(sti_lo, 2) << ".." << fmt(sti_hi, 2) << " N m), mapped onto 0..200 N m/rad.\n\n"

@@ -123,6 +123,8 @@ def test(bin_dir, source_dir, domain):
     check(same, f"tele-impedance: the same seed gives the same numbers ({t['peak_assist_nm']!r} and "
                 f"{t2.get('peak_assist_nm') if t2 else None!r} N m)")
     check(t["overrides"] == [] and t2 and t2["overrides"] == [link], "the report keeps the run's overrides")
+    with open(os.path.join(tmp, "t2", "report.md")) as f:
+        check(f"Overrides: `{link}`." in f.read(), "report.md names them")
     check(5 < t["peak_assist_nm"] < 80, f"peak assistive torque {t['peak_assist_nm']:.1f} N m")
     check(t["paper"]["assist_torque_nm"] == 20, "Karavas's numbers beside ours")
     check(os.path.getsize(os.path.join(out, "tele-impedance.png")) > 1000, "plot tele-impedance.png")

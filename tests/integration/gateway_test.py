@@ -74,6 +74,11 @@ def clean_link(bin_dir, source_dir, domain, first_try):
     st = stack.exoctl("status", "--json")
     services = {s["name"]: s for s in json.loads(st.stdout)}
     check("exo-gateway" in services and services["exo-gateway"]["state"] == "active", "exo-gateway is active")
+    # Each service names the 1 kHz topics it reads (the device waits for its writers to match them).
+    check(services.get("controller", {}).get("inputs") == ["exo/joint_state", "human/estimate"]
+          and {"emg/raw", "exo/joint_state", "exo/actuator_command"} <= set(services.get("safety-supervisor", {}).get("inputs", []))
+          and services["exo-gateway"]["inputs"] == ["exo/actuator_command", "exo/stiffness_setpoint"],
+          f"exoctl status names each service's 1 kHz inputs: { {n: s.get('inputs') for n, s in services.items()} }")
     check(500 < services["exo-gateway"]["rate_hz"] < 1500,  # over one 100 ms heartbeat
           f"the board paces the loop at {services['exo-gateway']['rate_hz']:.0f} Hz")
     mon = stack.exoctl("monitor", "--once")

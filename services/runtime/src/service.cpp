@@ -13,6 +13,7 @@
 #include <iostream>
 #include <set>
 #include <stdexcept>
+#include <string_view>
 
 #include "exo/runtime/clock.hpp"
 #include "exo/runtime/log.hpp"
@@ -267,6 +268,7 @@ void Service::heartbeat_loop() {
       std::lock_guard lk(mu_);
       if (detail_provider_) detail_ = detail_provider_();
       set_string(s.detail, detail_);
+      set_string(s.inputs, stream_inputs_);
     }
     status_writer_.write(s);
     last_cycles = cycles;
@@ -294,6 +296,41 @@ bool Service::endpoints_matched(std::string& missing) const {
   return missing.empty();
 }
 
+void Service::add_stream_input(const std::string& topic) {
+  std::lock_guard lk(mu_);
+  // A supervisor of a fleet reads a topic once per device: named once.
+  if (("," + stream_inputs_ + ",").find("," + topic + ",") == std::string::npos)
+    stream_inputs_ += (stream_inputs_.empty() ? "" : ",") + topic;
+}
+
+std::string Service::stream_readers_missing() const {
+  std::string missing;
+  std::lock_guard lk(mu_);
+  for (const RawWriter* w : stream_writers_) {
+    int32_t expected = 0;
+    std::string readers;
+    for (const auto& name : opt_.peers) {
+      const auto it = peers_.find(name);
+      if (it == peers_.end() || std::string_view(it->second.last.device) != opt_.device) continue;
+      std::string_view inputs(it->second.last.inputs);
+      for (size_t b = 0; b <= inputs.size();) {
+        const size_t e = std::min(inputs.find(',', b), inputs.size());
+        if (inputs.substr(b, e - b) == w->topic()) {
+          ++expected;
+          readers += (readers.empty() ? "" : ", ") + name;
+          break;
+        }
+        b = e + 1;
+      }
+    }
+    const int32_t matched = w->matched_readers();
+    if (matched < expected)
+      missing += (missing.empty() ? "" : "; ") + fmt::format("writer {}: {} of the {} readers of {} matched", w->topic(),
+                                                             matched, expected, readers);
+  }
+  return missing;
+}
+
 bool Service::wait_until_ready() {
   start_heartbeat();
   const int64_t deadline = mono_ns() + static_cast<int64_t>(opt_.startup_timeout_s * 1e9);
@@ -309,6 +346,8 @@ bool Service::wait_until_ready() {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   set_lifecycle(exo_kLifecycleActive);
+  int64_t unmatched_since = 0;
+  std::string unmatched_first;
   for (;;) {
     missing.clear();
     {
@@ -319,10 +358,26 @@ bool Service::wait_until_ready() {
           missing += (missing.empty() ? "" : ", ") + p;
       }
     }
-    if (missing.empty()) return true;
+    // Active peers have matched the writers they read (their side); ours may not have matched
+    // them yet (discovery is not symmetric in time), and a sample written now would miss them:
+    // in lock-step that sample's answer never comes.
+    if (missing.empty()) {
+      missing = stream_readers_missing();
+      if (!missing.empty() && unmatched_since == 0) {
+        unmatched_since = mono_ns();
+        unmatched_first = missing;
+      }
+    }
+    if (missing.empty()) {
+      if (unmatched_since != 0)
+        log_info("{}: waited {:.1f} ms for its writers to match every peer reading them ({})", opt_.name,
+                 static_cast<double>(mono_ns() - unmatched_since) * 1e-6, unmatched_first);
+      return true;
+    }
     if (stop_requested()) return false;
     if (mono_ns() > deadline) {
-      log_error("{}: start-up timeout ({} s): peers not active: {}", opt_.name, opt_.startup_timeout_s, missing);
+      log_error("{}: start-up timeout ({} s): peers not active or not matched: {}", opt_.name,
+                opt_.startup_timeout_s, missing);
       set_lifecycle(exo_kLifecycleError);
       set_detail("start-up timeout, peers not active: " + missing);
       return false;

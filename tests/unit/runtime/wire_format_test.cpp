@@ -323,6 +323,7 @@ struct ServiceStatusCase {
     c.sequence_gaps = iv<uint64_t>(i, 8);
     c.cpu_percent = dv(i, 9);
     set_string(c.detail, i == 0 ? text(i, 'd', 95) : "detail " + text(i, 'x', static_cast<size_t>(i)));
+    set_string(c.inputs, i == 0 ? text(i, 'i', 127) : i == 1 ? std::string() : "emg/raw,exo/joint_state");
     return c;
   }
   static Fast to_fast(const C& c) {
@@ -346,6 +347,7 @@ struct ServiceStatusCase {
     f.sequence_gaps(c.sequence_gaps);
     f.cpu_percent(c.cpu_percent);
     f.detail(eprosima::fastrtps::fixed_string<95>(c.detail));
+    f.inputs(eprosima::fastrtps::fixed_string<127>(c.inputs));
     return f;
   }
   static C from_fast(const Fast& f) {
@@ -369,6 +371,7 @@ struct ServiceStatusCase {
     c.sequence_gaps = f.sequence_gaps();
     c.cpu_percent = f.cpu_percent();
     set_string(c.detail, f.detail().c_str());
+    set_string(c.inputs, f.inputs().c_str());
     return c;
   }
   static void expect_same(const C& a, const C& b) {
@@ -391,6 +394,7 @@ struct ServiceStatusCase {
     EXPECT_EQ(a.sequence_gaps, b.sequence_gaps);
     EXPECT_EQ(a.cpu_percent, b.cpu_percent);
     EXPECT_STREQ(a.detail, b.detail);
+    EXPECT_STREQ(a.inputs, b.inputs);
   }
   static uint64_t index_of(const C& c) { return c.cycles - kSeqBase; }
 };

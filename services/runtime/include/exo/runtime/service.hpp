@@ -133,6 +133,7 @@ class Service {
     const TopicProfile& tp = checked_topic(topic, MessageType<T>::descriptor());
     Writer<T> w = make_writer<T>(*participant_, topic, tp.qos);
     if (required) required_writers_.push_back(&w.raw());
+    if (tp.qos.period_ns > 0) stream_writers_.push_back(&w.raw());
     return w;
   }
   template <class T>
@@ -142,6 +143,7 @@ class Service {
     Reader<T> r = make_reader<T>(*participant_, topic, tp.qos, std::move(cb), std::move(events));
     readers_.push_back(r.raw().telemetry());
     if (required) required_readers_.push_back(&r.raw());
+    if (tp.qos.period_ns > 0) add_stream_input(topic);
     return r;
   }
 
@@ -177,6 +179,10 @@ class Service {
   const TopicProfile& checked_topic(const char* topic, const dds_topic_descriptor_t& type) const;
   void heartbeat_loop();
   bool endpoints_matched(std::string& missing) const;
+  void add_stream_input(const std::string& topic);
+  // The 1 kHz writers not yet matched by every active peer of this device that reads their
+  // topic (the peers say which in their status), in words; empty when all are.
+  std::string stream_readers_missing() const;
 
   std::string kind_;
   CommonOptions opt_;
@@ -192,6 +198,8 @@ class Service {
   std::vector<std::shared_ptr<const ReaderTelemetry>> readers_;
   std::vector<RawReader*> required_readers_;
   std::vector<RawWriter*> required_writers_;
+  std::vector<RawWriter*> stream_writers_;  // the 1 kHz ones, required or not
+  std::string stream_inputs_;               // the 1 kHz topics read, comma-separated (under mu_)
   Writer<exo_ServiceStatus> status_writer_;
   Reader<exo_ServiceStatus> status_reader_;
   std::thread heartbeat_;
