@@ -34,12 +34,16 @@ namespace {
 // everything with --record-all. A recorded stream costs a datagram and most of a recorder wake-up
 // per cycle, on a loop whose speed is set by such deliveries (README, "Measured on the development
 // machine").
-std::vector<std::string> recorded_topics(const std::vector<std::string>& streams, const ExperimentOptions& o) {
-  if (o.record_all) return {};
+// The slow topics are those of the manifest's QoS profile without a period (a profile that does
+// not load records everything: the run itself then says what is wrong with it).
+std::vector<std::string> recorded_topics(const std::vector<std::string>& streams, const ExperimentOptions& o,
+                                         const Manifest& m) {
+  std::vector<std::string> errors;
+  const auto profile = rt::QosProfile::load(m.qos_profile, errors);
+  if (o.record_all || !profile) return {};
   std::vector<std::string> topics = streams;
-  for (const char* t : {rt::topics::kSafetyState, rt::topics::kSafetyEvents, rt::topics::kOperatorCommand,
-                        rt::topics::kOperatorReply, rt::topics::kServiceStatus})
-    topics.emplace_back(t);
+  for (const auto& [name, tp] : profile->topics())
+    if (tp.qos.period_ns == 0) topics.push_back(name);
   return topics;
 }
 
@@ -189,7 +193,8 @@ int walking_check(const ExperimentOptions& o, const fs::path& out, const std::st
   run.report_path = (out / "walk-run.json").string();
   run.record_path = (out / "walk.h5").string();
   // estimate_tracking reads the joint states and estimates; with the EMG, the walk can be replayed.
-  run.record_topics = recorded_topics({rt::topics::kEmgRaw, rt::topics::kJointState, rt::topics::kHumanEstimate}, o);
+  run.record_topics =
+      recorded_topics({rt::topics::kEmgRaw, rt::topics::kJointState, rt::topics::kHumanEstimate}, o, *manifest);
   run.overwrite_recording = true;  // OUT is the experiment's: a rerun replaces its files
   run.domain_override = o.domain;
   std::cout << "\nexoctl experiment calibration: " << kWalkS << " s of walking at 1 km/h on the calibrated model\n" << std::flush;
@@ -393,7 +398,7 @@ RunResult run_once(const std::string& manifest_file, std::vector<std::string> ov
   run.report_path = (out / (tag + ".json")).string();
   if (!streams.empty()) {
     run.record_path = (out / (tag + ".h5")).string();
-    run.record_topics = recorded_topics(streams, o);
+    run.record_topics = recorded_topics(streams, o, *manifest);
   }
   run.overwrite_recording = true;  // OUT is the experiment's: a rerun replaces its files
   run.domain_override = o.domain;
@@ -953,7 +958,7 @@ int run_experiment(const ExperimentOptions& o) {
   run.progress = !o.quiet;
   run.report_path = (out / "run.json").string();
   run.record_path = o.record_path.empty() ? (out / "session.h5").string() : o.record_path;
-  run.record_topics = recorded_topics({rt::topics::kEmgRaw, rt::topics::kJointState}, o);  // exo-calibrate's
+  run.record_topics = recorded_topics({rt::topics::kEmgRaw, rt::topics::kJointState}, o, *manifest);  // exo-calibrate's
   run.overwrite_recording = o.record_path.empty();  // a --record file of the user's is not replaced
   run.domain_override = o.domain;
   std::cout << "exoctl experiment " << o.name << ": subject " << o.subject << ", seed " << o.seed << ", "

@@ -16,6 +16,7 @@
 #include "experiment.hpp"
 #include "exo/runtime/clock.hpp"
 #include "exo/runtime/dds.hpp"
+#include "exo/runtime/service.hpp"
 #include "manifest.hpp"
 #include "run.hpp"
 #include "systemd.hpp"
@@ -45,17 +46,6 @@ void add_client_options(CLI::App* cmd, ClientOptions& o) {
 
 void wait_discovery(double seconds) {
   std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<int>(seconds * 1000)));
-}
-
-// A status's comma-separated list (its inputs) as a list.
-std::vector<std::string> split_list(std::string_view text) {
-  std::vector<std::string> out;
-  for (size_t b = 0; b < text.size();) {
-    const size_t e = std::min(text.find(',', b), text.size());
-    if (e > b) out.emplace_back(text.substr(b, e - b));
-    b = e + 1;
-  }
-  return out;
 }
 
 void print_status_table(const std::map<std::string, exo_ServiceStatus>& st, std::ostream& out) {
@@ -350,7 +340,7 @@ int main(int argc, char** argv) {
                        {"state", exo::ctl::lifecycle_name(s.lifecycle)}, {"cycles", s.cycles}, {"rate_hz", s.rate_hz},
                        {"lateness_p99_us", s.lateness_p99_us}, {"deadline_misses", s.deadline_misses},
                        {"sequence_gaps", s.sequence_gaps}, {"cpu_percent", s.cpu_percent}, {"detail", s.detail},
-                       {"inputs", split_list(s.inputs)}});
+                       {"inputs", exo::rt::status_inputs(s)}});
         std::cout << j.dump(2) << "\n";
       } else {
         print_status_table(st, std::cout);

@@ -273,8 +273,8 @@ nlohmann::json run_device_node(rt::Service& svc, Device& device, const DeviceNod
       lockstep_last_ns = rt::mono_ns();
     };
     std::unique_lock lk(step_mu);
-    // The run's services are all active by now (exoctl starts the device last): a planner's set
-    // points are matched if it has one.
+    // Every peer is active and matched by now (wait_until_ready): a planner's set points are
+    // matched if the run has one.
     lockstep_awaits_setpoints = setpoint_reader.raw().matched_writers() > 0;
     if (lockstep_awaits_setpoints) lockstep_setpoints_awaited_from = 1;
     lockstep_running = true;

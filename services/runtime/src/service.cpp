@@ -6,6 +6,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -268,7 +269,9 @@ void Service::heartbeat_loop() {
       std::lock_guard lk(mu_);
       if (detail_provider_) detail_ = detail_provider_();
       set_string(s.detail, detail_);
-      set_string(s.inputs, stream_inputs_);
+      std::string inputs;
+      for (const auto& t : stream_inputs_) inputs += (inputs.empty() ? "" : ",") + t;
+      set_string(s.inputs, inputs);
     }
     status_writer_.write(s);
     last_cycles = cycles;
@@ -296,11 +299,22 @@ bool Service::endpoints_matched(std::string& missing) const {
   return missing.empty();
 }
 
+std::vector<std::string> status_inputs(const exo_ServiceStatus& s) {
+  std::vector<std::string> out;
+  const std::string_view text(s.inputs);
+  for (size_t b = 0; b < text.size();) {
+    const size_t e = std::min(text.find(',', b), text.size());
+    if (e > b) out.emplace_back(text.substr(b, e - b));
+    b = e + 1;
+  }
+  return out;
+}
+
 void Service::add_stream_input(const std::string& topic) {
   std::lock_guard lk(mu_);
   // A supervisor of a fleet reads a topic once per device: named once.
-  if (("," + stream_inputs_ + ",").find("," + topic + ",") == std::string::npos)
-    stream_inputs_ += (stream_inputs_.empty() ? "" : ",") + topic;
+  if (std::find(stream_inputs_.begin(), stream_inputs_.end(), topic) == stream_inputs_.end())
+    stream_inputs_.push_back(topic);
 }
 
 std::string Service::stream_readers_missing() const {
@@ -312,15 +326,10 @@ std::string Service::stream_readers_missing() const {
     for (const auto& name : opt_.peers) {
       const auto it = peers_.find(name);
       if (it == peers_.end() || std::string_view(it->second.last.device) != opt_.device) continue;
-      std::string_view inputs(it->second.last.inputs);
-      for (size_t b = 0; b <= inputs.size();) {
-        const size_t e = std::min(inputs.find(',', b), inputs.size());
-        if (inputs.substr(b, e - b) == w->topic()) {
-          ++expected;
-          readers += (readers.empty() ? "" : ", ") + name;
-          break;
-        }
-        b = e + 1;
+      const auto inputs = status_inputs(it->second.last);
+      if (std::find(inputs.begin(), inputs.end(), w->topic()) != inputs.end()) {
+        ++expected;
+        readers += (readers.empty() ? "" : ", ") + name;
       }
     }
     const int32_t matched = w->matched_readers();

@@ -103,6 +103,9 @@ struct LoopStats {
   LatencyHistogram compute;   // time spent in one cycle's work
 };
 
+// The 1 kHz topics a service's status says it reads (its comma-separated `inputs`).
+std::vector<std::string> status_inputs(const exo_ServiceStatus& s);
+
 struct PeerInfo {
   std::string host, vendor;
   int32_t pid = 0;
@@ -199,7 +202,7 @@ class Service {
   std::vector<RawReader*> required_readers_;
   std::vector<RawWriter*> required_writers_;
   std::vector<RawWriter*> stream_writers_;  // the 1 kHz ones, required or not
-  std::string stream_inputs_;               // the 1 kHz topics read, comma-separated (under mu_)
+  std::vector<std::string> stream_inputs_;  // the 1 kHz topics read, each once (under mu_)
   Writer<exo_ServiceStatus> status_writer_;
   Reader<exo_ServiceStatus> status_reader_;
   std::thread heartbeat_;
