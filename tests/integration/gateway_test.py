@@ -87,10 +87,15 @@ def clean_link(bin_dir, source_dir, domain, first_try):
     print(f"  exoctl run exit code {code}", flush=True)
     cycles, applied, report = loop_numbers(stack)
     pct = 100.0 * applied / max(cycles, 1)
-    if (pct < 99.0 or cycles < 9500) and first_try:
+    # A host stall the loop saw (harness.starved) can also be long enough for the supervisor's
+    # silence stop (CI: a 49.8 ms stall, an e-stop): that too is judged on a second run.
+    stalled_stop = report is not None and bool(harness.starved(report)) and bool(
+        harness.events(report, "e-stop") or harness.events(report, "controlled-stop"))
+    if (pct < 99.0 or cycles < 9500 or stalled_stop) and first_try:
         # One 10 s run on this shared 2-core VM can fall short from a host stall; the requirement
         # is judged on a second run, and both figures are printed.
-        print(f"  first run: {pct:.2f} % in time, {cycles} cycles, running the clean link again", flush=True)
+        print(f"  first run: {pct:.2f} % in time, {cycles} cycles{', a stop after a host stall' if stalled_stop else ''}, "
+              "running the clean link again", flush=True)
         emu.kill()
         return False
     check(cycles >= 9500, f"about 10 s at 1 kHz ({cycles} cycles)")
