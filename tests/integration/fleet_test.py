@@ -19,11 +19,15 @@ import time
 import harness
 from harness import check
 
-DURATION_S = 12  # long enough that the e-stop lands mid-run even when the monitors before it are slow
+# The runs end when the checks are done (SIGINT, as Ctrl-C would), not at a fixed duration: on a
+# host 4 stacks starve, the exoctl calls before the e-stop took longer than a 12 s run (CI: knee-1
+# had ended when its e-stop was sent). MAX_DURATION_S only bounds a test that hangs.
+MAX_DURATION_S = 120
+RUN_ON_AFTER_ESTOP_S = 3.0  # the other devices must run on this long after knee-1's e-stop
 
 
 def run_fleet(bin_dir, manifest, domain, n):
-    stacks = [harness.Stack(bin_dir, manifest, domain, DURATION_S, extra=["--device", f"knee-{i}"], tag=f"knee-{i}")
+    stacks = [harness.Stack(bin_dir, manifest, domain, MAX_DURATION_S, extra=["--device", f"knee-{i}"], tag=f"knee-{i}")
               for i in range(1, n + 1)]
     for s in stacks:
         s.wait_active(60)
@@ -45,10 +49,13 @@ def run_fleet(bin_dir, manifest, domain, n):
         check(mon.returncode == 0 and re.search(r"\nsafety: (ok|warning|controlled-stop|e-stop)", mon.stdout)
               and "knee-1" not in mon.stdout,
               f"N={n}: exoctl monitor --device knee-2 shows that device's safety state")
-        # About 4 s into the 12 s run on a quiet host (the monitors take 1.5 s each; longer when starved).
         r = stacks[0].exoctl("estop", "--device", "knee-1", "--reason", "fleet test")
         check(r.returncode == 0 and "accepted" in r.stdout, f"N={n}: exoctl estop --device knee-1 is accepted")
-    codes = [s.wait(120) for s in stacks]
+        time.sleep(RUN_ON_AFTER_ESTOP_S)
+    for s in stacks:
+        check(s.proc.poll() is None, f"N={n}: {s.tag} still runs when the checks are done")
+        s.interrupt()
+    codes = [s.wait(60) for s in stacks]
     reports = [s.report() for s in stacks]
     check(all(c == 0 for c in codes), f"N={n}: every device's exoctl run exits 0 ({codes})")
     return reports
@@ -92,7 +99,7 @@ def test(bin_dir, source_dir, domain):
                 check(not foreign, f"N={n}: knee-{i} saw nothing of knee-1's e-stop: {foreign}")
                 why = harness.starved(r)
                 if why and stops:
-                    print(f"  N={n}: knee-{i}, starved ({why}), stopped itself: {[e['cause'] for e in stops]}", flush=True)
+                    print(f"  N={n}: knee-{i}, starved ({why}), stopped itself ({len(stops)} stop(s)): {sorted({e['cause'] for e in stops})}", flush=True)
                 else:
                     check(not stops, f"N={n}: knee-{i} ran on without a stop ({warnings} deadline warning(s)): {stops}")
         results.append(summary(n, reports))

@@ -95,6 +95,10 @@ class Stack:
         self._reader.join(5)
         return code
 
+    def interrupt(self):
+        """Ends the run as Ctrl-C does: exoctl stops its services in order and writes its report."""
+        self.proc.send_signal(signal.SIGINT)
+
     def report(self):
         with open(self.report_path) as f:
             return json.load(f)
