@@ -37,7 +37,8 @@ def test(bin_dir, source_dir, domain):
     deploy = os.path.join(source_dir, "deploy")
 
     # 1. RBFAAC with operator changes.
-    stack = harness.Stack(bin_dir, os.path.join(deploy, "sim-knee-admittance.yaml"), domain, duration=8, sets=LOCKSTEP)
+    stack = harness.Stack(bin_dir, os.path.join(deploy, "sim-knee-admittance.yaml"), domain,
+                          duration=harness.UNTIL_FINISHED, sets=LOCKSTEP)
     stack.wait_active()
     check(reply(stack.exoctl("set", "controller", "eta_m", "0.05", "--reason", "slower"), True, "eta_m"),
           "exoctl set controller eta_m 0.05: accepted")
@@ -48,7 +49,7 @@ def test(bin_dir, source_dir, domain):
     check(stack.exoctl("estop", "--reason", "test").returncode == 0, "e-stop latched")
     check(reply(stack.exoctl("mode", "controller", "rbfaac"), False, "e-stop"), "in e-stop, a mode change is refused")
     check(reply(stack.exoctl("set", "controller", "eta_m", "0.05"), False, "e-stop"), "in e-stop, a parameter change is refused")
-    code = stack.wait()
+    stack.finish()
     r = stack.report()
     frac, total = share(r, "rbfaac")
     check(frac * total > 1000, f"{total} commands, {frac * total:.0f} of them in rbfaac (the rest after the e-stop)")
@@ -72,11 +73,12 @@ def test(bin_dir, source_dir, domain):
           f"fixed-aac {r['tracking_rmse_deg']:.2f} deg", flush=True)
 
     # 3. Voluntary assistance.
-    stack = harness.Stack(bin_dir, os.path.join(deploy, "sim-knee-voluntary.yaml"), domain, duration=4, sets=LOCKSTEP)
+    stack = harness.Stack(bin_dir, os.path.join(deploy, "sim-knee-voluntary.yaml"), domain,
+                          duration=harness.UNTIL_FINISHED, sets=LOCKSTEP)
     stack.wait_active()
     check(reply(stack.exoctl("set", "controller", "w", "0.3"), True, "w"), "w = 0.3: accepted")
     check(reply(stack.exoctl("set", "controller", "w", "2"), False, "w"), "w = 2: refused")
-    code = stack.wait()
+    code = stack.finish(min_active_s=4.0)
     r = stack.report()
     check(code == 0, "voluntary: the run exits 0")
     frac, total = share(r, "voluntary")

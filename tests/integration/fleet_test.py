@@ -19,15 +19,11 @@ import time
 import harness
 from harness import check
 
-# The runs end when the checks are done (SIGINT, as Ctrl-C would), not at a fixed duration: on a
-# host 4 stacks starve, the exoctl calls before the e-stop took longer than a 12 s run (CI: knee-1
-# had ended when its e-stop was sent). MAX_DURATION_S only bounds a test that hangs.
-MAX_DURATION_S = 120
 RUN_ON_AFTER_ESTOP_S = 3.0  # the other devices must run on this long after knee-1's e-stop
 
 
 def run_fleet(bin_dir, manifest, domain, n):
-    stacks = [harness.Stack(bin_dir, manifest, domain, MAX_DURATION_S, extra=["--device", f"knee-{i}"], tag=f"knee-{i}")
+    stacks = [harness.Stack(bin_dir, manifest, domain, harness.UNTIL_FINISHED, extra=["--device", f"knee-{i}"], tag=f"knee-{i}")
               for i in range(1, n + 1)]
     for s in stacks:
         s.wait_active(60)
@@ -52,10 +48,7 @@ def run_fleet(bin_dir, manifest, domain, n):
         r = stacks[0].exoctl("estop", "--device", "knee-1", "--reason", "fleet test")
         check(r.returncode == 0 and "accepted" in r.stdout, f"N={n}: exoctl estop --device knee-1 is accepted")
         time.sleep(RUN_ON_AFTER_ESTOP_S)
-    for s in stacks:
-        check(s.proc.poll() is None, f"N={n}: {s.tag} still runs when the checks are done")
-        s.interrupt()
-    codes = [s.wait(60) for s in stacks]
+    codes = harness.finish_all(stacks)
     reports = [s.report() for s in stacks]
     check(all(c == 0 for c in codes), f"N={n}: every device's exoctl run exits 0 ({codes})")
     return reports
@@ -87,29 +80,30 @@ def test(bin_dir, source_dir, domain):
         if n > 1:
             stopped = harness.events(reports[0], "e-stop")
             check(any("fleet test" in e["cause"] + e["detail"] for e in stopped),
-                  f"N={n}: knee-1 reports the operator's e-stop ({[e['detail'] for e in stopped]})")
+                  f"N={n}: knee-1 reports the operator's e-stop ({sorted({e['detail'] for e in stopped})[:3]})")
             # A loaded host may make another device miss deadlines (a warning): it must not stop.
             # On a host starved past what it carries (4 stacks on 2 cores, or another stack's
             # shutdown burst), its own supervisor may stop it for a silent stream: that is its
-            # safety layer at work, and is judged by cause: nothing of knee-1's e-stop in it.
+            # safety layer at work, so stops are judged by cause (harness.stops_not_the_hosts),
+            # and nothing of knee-1's e-stop may be among them.
             for i, r in enumerate(reports[1:], start=2):
-                stops = harness.events(r, "e-stop") + harness.events(r, "controlled-stop")
                 warnings = len(harness.events(r, "warning"))
                 foreign = [e for e in r["safety_events"] if "fleet test" in e["cause"] + e["detail"] or "e-stop requested" in e["cause"]]
                 check(not foreign, f"N={n}: knee-{i} saw nothing of knee-1's e-stop: {foreign}")
-                why = harness.starved(r)
-                if why and stops:
-                    print(f"  N={n}: knee-{i}, starved ({why}), stopped itself ({len(stops)} stop(s)): {sorted({e['cause'] for e in stops})}", flush=True)
-                else:
-                    check(not stops, f"N={n}: knee-{i} ran on without a stop ({warnings} deadline warning(s)): {stops}")
+                excused = len(harness.stops(r)) - len(harness.stops_not_the_hosts(r))
+                if excused:
+                    print(f"  N={n}: knee-{i}, starved ({harness.starved(r)}), stopped itself {excused} time(s) "
+                          f"for streams the stall held up", flush=True)
+                own = harness.stops_not_the_hosts(r)
+                check(not own, f"N={n}: knee-{i} ran on without a stop of its own ({warnings} deadline warning(s)): {own[:3]}")
         results.append(summary(n, reports))
         # One device alone on an unstarved host holds the 1 kHz requirement.
         if n == 1 and not harness.starved(reports[0]):
             check(reports[0]["commands_applied_pct"] >= 99.0, "N=1: >= 99 % of commands in time")
 
     # A lone device (default partition) beside a fleet member: neither sees the other.
-    lone = harness.Stack(bin_dir, manifest, domain, 4, tag="lone")
-    member = harness.Stack(bin_dir, manifest, domain, 4, extra=["--device", "knee-1"], tag="knee-1")
+    lone = harness.Stack(bin_dir, manifest, domain, harness.UNTIL_FINISHED, tag="lone")
+    member = harness.Stack(bin_dir, manifest, domain, harness.UNTIL_FINISHED, extra=["--device", "knee-1"], tag="knee-1")
     lone.wait_active(60)
     member.wait_active(60)
     st = lone.exoctl("status", "--json")
@@ -117,9 +111,13 @@ def test(bin_dir, source_dir, domain):
     check(devices == ["", "knee-1"], f"exoctl status lists the lone device's services and the member's ({devices})")
     r = lone.exoctl("estop", "--reason", "lone device")
     check(r.returncode == 0 and "accepted" in r.stdout, "exoctl estop without --device reaches the lone device")
-    codes = [lone.wait(60), member.wait(60)]
+    time.sleep(1.0)
+    codes = harness.finish_all([lone, member], min_active_s=4.0)
     check(codes == [0, 0], f"lone device and fleet member exit 0 ({codes})")
-    check(harness.events(lone.report(), "e-stop") and not harness.events(member.report(), "e-stop"),
+    # By cause: two stacks can starve the member into a silence stop of its own.
+    operator = lambda rep: [e for e in harness.events(rep, "e-stop") if "lone device" in e["cause"] + e["detail"]]
+    check(operator(lone.report()) and not operator(member.report())
+          and not any("e-stop requested" in e["cause"] for e in member.report()["safety_events"]),
           "the lone device's e-stop does not reach the fleet member")
     if os.environ.get("EXO_FLEET_OUT"):
         with open(os.environ["EXO_FLEET_OUT"], "w") as f:

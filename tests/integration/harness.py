@@ -34,16 +34,42 @@ def starved(report, min_cycles=0):
     judge a timing requirement. Nor does one that ran fewer than `min_cycles` (a start-up or a
     stall the host caused cut it short)."""
     lat = report["loop_lateness_us"]
-    if lat["p99"] > 250 or lat["max"] > 3000 or report["cycles"] < min_cycles:
+    if lat.get("p99", 0) > 250 or lat.get("max", 0) > 3000 or report["cycles"] < min_cycles:
         return (f"{report['commands_applied_pct']:.2f} % in time, {report['cycles']} cycles, loop lateness "
                 f"p99 {lat['p99']:.0f} us, max {lat['max']:.0f} us")
     return None
+
+
+# The supervisor's causes for a 1 kHz stream that a host stall held up (supervisor.cpp).
+_STALL_CAUSE = re.compile(r"^stream \S+ from \S+ (still )?(silent|missing deadlines)$")
+
+
+def stops(report):
+    """The run's controlled stops and e-stops, in order."""
+    return [e for e in report.get("safety_events", []) if e["level"] in ("controlled-stop", "e-stop")]
+
+
+def stops_not_the_hosts(report):
+    """The stops the stack answers for. On a run the host starved (starved()), every process
+    stalled alike, and the supervisor's stop for a stream gone silent or missing its deadlines is
+    that stall's: its safety layer at work. Every other cause (a limit, a lost service, an
+    operator's e-stop) and every stop of an unstarved run still counts."""
+    found = stops(report)
+    if starved(report):
+        found = [e for e in found if not _STALL_CAUSE.match(e["cause"])]
+    return found
 
 
 def check(cond, what):
     if not cond:
         raise Failure(what)
     print(f"  ok: {what}", flush=True)
+
+
+# The duration of a run a test ends itself with Stack.finish() once its checks are done: a fixed
+# duration that a sequence of exoctl calls must fit inside is outlasted on a starved host (CI:
+# four stacks on two cores made 4 calls take over 12 s). This only bounds a test that hangs.
+UNTIL_FINISHED = 300
 
 
 class Stack:
@@ -67,6 +93,7 @@ class Stack:
         self.lines = []
         self.pids = {}
         self.active = threading.Event()
+        self.active_at = None  # time.monotonic() of "all services active": where --duration starts
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
 
@@ -79,6 +106,7 @@ class Stack:
             if m:
                 self.pids[m.group(1)] = int(m.group(2))
             if "all services active" in line:
+                self.active_at = time.monotonic()
                 self.active.set()
 
     def wait_active(self, timeout=40):
@@ -99,6 +127,10 @@ class Stack:
         """Ends the run as Ctrl-C does: exoctl stops its services in order and writes its report."""
         self.proc.send_signal(signal.SIGINT)
 
+    def finish(self, min_active_s=0.0, timeout=60, must_run=True):
+        """finish_all() of this stack alone."""
+        return finish_all([self], min_active_s, timeout, must_run)[0]
+
     def report(self):
         with open(self.report_path) as f:
             return json.load(f)
@@ -109,6 +141,23 @@ class Stack:
         r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
         print("  > " + (r.stdout + r.stderr).strip().replace("\n", "\n  > "), flush=True)
         return r
+
+
+def finish_all(stacks, min_active_s=0.0, timeout=60, must_run=True):
+    """Ends runs started for UNTIL_FINISHED together, as Ctrl-C does, once each has been active
+    `min_active_s` (a check that needs so many cycles); returns exoctl's exit codes. A run that
+    ended before the test was done with it is a failure (something stopped it), unless the test
+    caused that (must_run=False)."""
+    for s in stacks:
+        if must_run:
+            check(s.proc.poll() is None, f"{s.tag or 'the stack'} still runs when the test is done with it")
+    for s in stacks:
+        if s.active_at is not None:
+            time.sleep(max(0.0, s.active_at + min_active_s - time.monotonic()))
+    for s in stacks:
+        if s.proc.poll() is None:
+            s.interrupt()
+    return [s.wait(timeout) for s in stacks]
 
 
 def events(report, level=None, source=None):

@@ -59,7 +59,8 @@ def test(bin_dir, source_dir, domain):
     starved = harness.starved(cross) or harness.starved(same)
     for name, r in (("cross-host", cross), ("same-host", same)):
         check(r["cycles"] >= 1000 and r["e2e_latency_us"]["count"] > 0, f"{name}: the loop ran and its latency was measured")
-        check(not harness.events(r, "e-stop") and not harness.events(r, "controlled-stop"), f"{name}: no stop")
+        stops = harness.stops_not_the_hosts(r)
+        check(not stops, f"{name}: no stop {stops[:1]}")
     c, s = cross["e2e_latency_us"], same["e2e_latency_us"]
     result = {"cross_host_us": {k: c[k] for k in ("p50", "p99", "max")}, "same_host_us": {k: s[k] for k in ("p50", "p99", "max")},
               "ratio_p50": c["p50"] / s["p50"], "ratio_p99": c["p99"] / s["p99"],

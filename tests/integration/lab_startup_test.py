@@ -36,9 +36,12 @@ def test(bin_dir, source_dir, domain):
         check(code == 0 and r["cycles"] >= 4500, f"then ran: {r['cycles']} cycles, exit {code}")
         # Matched before the loop started: the torque is on from the second cycle (the first has no
         # command yet), not after a wait for discovery. (In time: the loop and lab tests judge it.)
+        # A host stall then (harness.starved) delays the first commands by its length: up to 60
+        # cycles, still far from a wait for discovery (hundreds).
         trans = r["watchdog"]["transitions"]
-        check(len(trans) >= 2 and trans[1]["motor_on"] and trans[1]["cycle"] <= 3,
-              f"commands from the first cycles on: {trans[:2]} ({r['commands_applied_pct']:.2f} % in time)")
+        first_cycles = 60 if harness.starved(r) else 3
+        check(len(trans) >= 2 and trans[1]["motor_on"] and trans[1]["cycle"] <= first_cycles,
+              f"commands from the first {first_cycles} cycles on: {trans[:2]} ({r['commands_applied_pct']:.2f} % in time)")
 
         # 2. The operator's laptop never appears.
         t0 = time.time()

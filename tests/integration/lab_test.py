@@ -50,10 +50,10 @@ def manifest_copy(source_dir, discovery, emg_vendor="cyclone"):
 
 def run_once(bin_dir, manifest, domain, lab, discovery):
     """One three-host run; the device host's report and the observer's view of the services."""
-    others = [harness.Stack(bin_dir, manifest, domain, 30, extra=["--host", h], prefix=lab.exec(HOSTS[h], []), tag=h)
+    others = [harness.Stack(bin_dir, manifest, domain, harness.UNTIL_FINISHED, extra=["--host", h], prefix=lab.exec(HOSTS[h], []), tag=h)
               for h in ("emg-pc", "operator")]
     time.sleep(1.0)  # the device's host starts last, as on a lab bench
-    exo = harness.Stack(bin_dir, manifest, domain, 10, extra=["--host", "exo"], prefix=lab.exec(1, []), tag="exo")
+    exo = harness.Stack(bin_dir, manifest, domain, harness.UNTIL_FINISHED, extra=["--host", "exo"], prefix=lab.exec(1, []), tag="exo")
     exo.wait_active(60)
     time.sleep(2.0)
     cmd = [os.path.join(bin_dir, "exoctl"), "status", "--json", "--domain", str(domain), "--iface", "exo0",
@@ -71,10 +71,9 @@ def run_once(bin_dir, manifest, domain, lab, discovery):
         started = [l for l in others[1].lines if "started the Fast DDS discovery server" in l]
         if started:
             os.kill(int(started[0].rsplit("pid ", 1)[1].rstrip(")")), signal.SIGKILL)
-    code = exo.wait(120)
-    for o in others:
-        o.proc.send_signal(signal.SIGINT)
-    codes = [o.wait(60) for o in others]
+        time.sleep(2.0)  # the loop goes on without it, for a while
+    code = exo.finish(min_active_s=10.0)  # 10 s at 1 kHz, however long the observer took
+    codes = harness.finish_all(others)
     seen["(server)"] = [l for o in others for l in o.lines if "Fast DDS discovery server" in l]
     return code, exo.report(), seen, codes
 
@@ -134,7 +133,8 @@ def test(bin_dir, source_dir, domain):
               f"{variant}: a host that runs no service sees every service: {where}")
         check(where.get("controller") == f"operator/{others_vendor}" and where.get("exo-sim") == f"exo/{others_vendor}" and
               where.get("emg-inference") == f"emg-pc/{emg_vendor}", f"{variant}: each on its host, on its vendor")
-        check(not harness.events(r, "e-stop") and not harness.events(r, "controlled-stop"), f"{variant}: no stop")
+        stops = harness.stops_not_the_hosts(r)
+        check(not stops, f"{variant}: no stop {stops[:1]}")
     if not_judged:
         raise harness.Skip("every check passed, but the host starved all three runs of " + ", ".join(not_judged) +
                            ": 99 % in time not judged")

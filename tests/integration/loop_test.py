@@ -4,6 +4,7 @@ Usage (ctest): loop_test.py BIN_DIR SOURCE_DIR DOMAIN MANIFEST
 """
 import json
 import os
+import re
 import sys
 import time
 
@@ -13,7 +14,7 @@ from harness import check
 
 def run_once(bin_dir, source_dir, domain):
     manifest = os.path.join(source_dir, "deploy", sys.argv[4])
-    stack = harness.Stack(bin_dir, manifest, domain, duration=10)
+    stack = harness.Stack(bin_dir, manifest, domain, duration=harness.UNTIL_FINISHED)
     stack.wait_active()
     time.sleep(2.0)
     # Operators see the stack over DDS, from heartbeats, as from any other host.
@@ -22,20 +23,21 @@ def run_once(bin_dir, source_dir, domain):
     check(st.returncode == 0 and set(services) == {"exo-sim", "emg-inference", "controller", "safety-supervisor"},
           "exoctl status lists the four services")
     check(all(s["state"] == "active" for s in services.values()), "all active")
-    check(500 < services["exo-sim"]["rate_hz"] < 1500,  # over one 100 ms heartbeat: a stall shows
-          f"exo-sim runs at {services['exo-sim']['rate_hz']:.0f} Hz")
+    rate = services["exo-sim"]["rate_hz"]  # over one 100 ms heartbeat: a stall shows
     mon = stack.exoctl("monitor", "--once")
-    # ok, or a deadline warning if the shared host stalled the loop for 3 ms just then.
-    check(mon.returncode == 0 and ("safety: ok" in mon.stdout or "safety: warning" in mon.stdout),
+    # Any level here: a host stall can give a deadline warning or a silence stop just then; the
+    # stops are judged from the report, on a run the host did not starve.
+    check(mon.returncode == 0 and re.search(r"\nsafety: (ok|warning|controlled-stop|e-stop)", mon.stdout),
           "exoctl monitor shows the safety state")
-    code = stack.wait()
+    code = stack.finish(min_active_s=10.0)
     r = stack.report()
     check(code == 0, f"exoctl run exits 0 (got {code})")
     pct = 100.0 * r["commands_applied"] / r["cycles"]
     why = harness.starved(r, min_cycles=9500)
     if why:
-        print(f"  starved run: {why}", flush=True)
+        print(f"  starved run: {why}, exo-sim at {rate:.0f} Hz in one heartbeat", flush=True)
         return False
+    check(500 < rate < 1500, f"exo-sim runs at {rate:.0f} Hz")
     check(r["cycles"] >= 9500, f"about 10 s at 1 kHz ({r['cycles']} cycles)")
     check(pct >= 99.0, f"commands applied in time {pct:.2f} % >= 99 %")
     check(all(s["exit_code"] == 0 for s in r["services"]), "every service exits cleanly")

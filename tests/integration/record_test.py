@@ -161,8 +161,8 @@ def killed_run(bin_dir, source_dir, domain, tmp):
     check(rcode == -signal.SIGKILL, "the recorder was killed")
     code = stack.wait()
     report = stack.report()
-    check(code == 0 and not harness.events(report, "e-stop") and not harness.events(report, "controlled-stop"),
-          "the stack runs on without a stop when its recorder dies")
+    stops = harness.stops_not_the_hosts(report)
+    check(code == 0 and not stops, f"the stack runs on without a stop when its recorder dies {stops[:1]}")
     # Still marked as being written (SWMR): opens as an SWMR reader.
     with h5py.File(out, "r", libver="latest", swmr=True) as f:
         js = f["topics/exo/joint_state"]

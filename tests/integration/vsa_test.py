@@ -69,12 +69,9 @@ def test(bin_dir, source_dir, domain):
             timing_not_judged.append(actuator)
         else:
             check(r["commands_applied_pct"] >= 99.0, f"{actuator}: {r['commands_applied_pct']:.2f} % of commands in time")
-        stops = [e for e in r["safety_events"] if e["level"] in ("controlled-stop", "e-stop")]
-        if why:
-            # A host that starved the run stalls every process: the supervisor's stop for a silent
-            # stream is its answer to that stall (CI: a 19.8 ms stall, 21.4 ms of silence), not a
-            # fault of the stack; any other stop still fails.
-            stops = [e for e in stops if "silent" not in e["cause"]]
+        # On a starved run a stop for a silent stream is the stall's (CI: a 19.8 ms stall, 21.4 ms
+        # of silence), not a fault of the stack; any other stop still fails.
+        stops = harness.stops_not_the_hosts(r)
         check(not stops, f"{actuator}: no stop ({stops[:1]})")
         results[actuator] = {"gait_cycle_rmse_nm_per_rad": per_cycle, "tracking_rmse_nm_per_rad": s["tracking_rmse_nm_per_rad"],
                              "reference_mean": s["reference_mean_nm_per_rad"], "achieved_mean": s["achieved_mean_nm_per_rad"],
