@@ -36,7 +36,7 @@ def starved(report, min_cycles=0):
     lat = report["loop_lateness_us"]
     if lat.get("p99", 0) > 250 or lat.get("max", 0) > 3000 or report["cycles"] < min_cycles:
         return (f"{report['commands_applied_pct']:.2f} % in time, {report['cycles']} cycles, loop lateness "
-                f"p99 {lat['p99']:.0f} us, max {lat['max']:.0f} us")
+                f"p99 {lat.get('p99', 0):.0f} us, max {lat.get('max', 0):.0f} us")
     return None
 
 
