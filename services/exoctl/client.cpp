@@ -62,8 +62,7 @@ Client::Client(const ClientOptions& o) {
       p, rt::topics::kSafetyState, profile_.topic(rt::topics::kSafetyState).qos,
       [this](const exo_SafetyState& s, const rt::SampleMeta&) {
         std::lock_guard lk(mu_);
-        safety_ = s;
-        have_safety_ = true;
+        safety_[s.device] = s;
       });
   event_reader_ = rt::make_reader<exo_SafetyEvent>(
       p, rt::topics::kSafetyEvents, profile_.topic(rt::topics::kSafetyEvents).qos,
@@ -90,8 +89,16 @@ std::map<std::string, exo_ServiceStatus> Client::statuses() const {
 
 bool Client::safety_state(exo_SafetyState& out) const {
   std::lock_guard lk(mu_);
-  out = safety_;
-  return have_safety_;
+  auto it = safety_.find(device_);
+  if (it == safety_.end() && all_devices_ && safety_.size() == 1) it = safety_.begin();
+  if (it == safety_.end()) return false;
+  out = it->second;
+  return true;
+}
+
+std::map<std::string, exo_SafetyState> Client::safety_states() const {
+  std::lock_guard lk(mu_);
+  return safety_;
 }
 
 std::vector<ReceivedEvent> Client::events() const {

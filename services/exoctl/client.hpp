@@ -38,7 +38,10 @@ class Client {
 
   // By service name (by "device/name" with all_devices).
   std::map<std::string, exo_ServiceStatus> statuses() const;
+  // The safety state of this client's device (with all_devices: of the one device seen, if one).
   bool safety_state(exo_SafetyState& out) const;
+  // Every device's safety state, by device id ("" for a lone device).
+  std::map<std::string, exo_SafetyState> safety_states() const;
   std::vector<ReceivedEvent> events() const;
   // Sends an operator command and waits for the reply with its request id.
   // Returns false (with `reason` saying why) if nobody answered in time.
@@ -51,8 +54,7 @@ class Client {
   std::unique_ptr<rt::Participant> participant_;
   mutable std::mutex mu_;
   std::map<std::string, exo_ServiceStatus> statuses_;
-  exo_SafetyState safety_{};
-  bool have_safety_ = false;
+  std::map<std::string, exo_SafetyState> safety_;
   std::vector<ReceivedEvent> events_;
   std::map<uint64_t, exo_CommandReply> replies_;
   rt::Reader<exo_ServiceStatus> status_reader_;

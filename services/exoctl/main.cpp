@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -10,6 +11,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <set>
 #include <thread>
 
 #include "client.hpp"
@@ -76,6 +78,34 @@ void print_status_table(const std::map<std::string, exo_ServiceStatus>& st, std:
 // Services of named devices (a fleet) among those seen.
 bool is_fleet(const std::map<std::string, exo_ServiceStatus>& st) {
   return std::any_of(st.begin(), st.end(), [](const auto& kv) { return kv.second.device[0] != 0; });
+}
+
+std::string safety_text(const exo_SafetyState& ss) {
+  return std::string(exo::ctl::level_name(ss.level)) + (ss.latched ? " (latched)" : "") +
+         (ss.cause[0] ? std::string(": ") + ss.cause + " [" + ss.source + "]" : "");
+}
+
+// "safety: LEVEL ..." for one device; for a fleet, a line per device seen (by its services or
+// its supervisor's state), a lone device's as "(lone)".
+void print_safety(const exo::ctl::Client& client, const std::map<std::string, exo_ServiceStatus>& st, bool fleet,
+                  std::ostream& out) {
+  if (!fleet) {
+    exo_SafetyState ss{};
+    out << "safety: " << (client.safety_state(ss) ? safety_text(ss) : "no supervisor seen") << "\n";
+    return;
+  }
+  const auto states = client.safety_states();
+  std::set<std::string> devices;
+  for (const auto& kv : st) devices.insert(kv.second.device);
+  for (const auto& kv : states) devices.insert(kv.first);
+  size_t width = 8;
+  for (const auto& d : devices) width = std::max(width, d.size() + 2);
+  out << "safety per device:\n";
+  for (const auto& d : devices) {
+    const auto it = states.find(d);
+    out << "  " << std::left << std::setw(static_cast<int>(width)) << (d.empty() ? "(lone)" : d)
+        << (it == states.end() ? "no supervisor seen" : safety_text(it->second)) << "\n";
+  }
 }
 
 std::string operator_name_default() {
@@ -326,8 +356,8 @@ int main(int argc, char** argv) {
       std::cerr << "exoctl: cannot execute " << args[0] << ": " << std::strerror(errno) << "\n";
       return 1;
     }
-    // Without --device, status and monitor list every device of the domain; the safety state and
-    // events (which name no device) only where there is one device.
+    // Without --device, status and monitor list every device of the domain, and each device's
+    // safety state (the supervisor's, keyed by its device).
     if ((*status || *monitor) && co.device.empty()) co.all_devices = true;
     Client client(co);
     if (*status) {
@@ -345,11 +375,8 @@ int main(int argc, char** argv) {
       } else {
         print_status_table(st, std::cout);
         exo_SafetyState ss{};
-        if (co.all_devices && is_fleet(st))
-          std::cout << "safety: per device, with exoctl status --device ID\n";
-        else if (client.safety_state(ss))
-          std::cout << "safety: " << exo::ctl::level_name(ss.level) << (ss.latched ? " (latched)" : "")
-                    << (ss.cause[0] ? std::string(": ") + ss.cause + " [" + ss.source + "]" : "") << "\n";
+        const bool fleet = co.all_devices && is_fleet(st);
+        if (fleet || client.safety_state(ss)) print_safety(client, st, fleet, std::cout);
       }
       return 0;
     }
@@ -385,27 +412,20 @@ int main(int argc, char** argv) {
         std::cout << "exoctl monitor  domain " << co.domain << (co.device.empty() ? "" : "  device " + co.device) << "  " << std::fixed << std::setprecision(1) << "\n\n";
         const auto st = client.statuses();
         print_status_table(st, std::cout);
-        if (co.all_devices && is_fleet(st)) {
-          std::cout << "\nsafety and events: per device, with exoctl monitor --device ID\n" << std::flush;
-          if (once) break;
-          std::this_thread::sleep_for(std::chrono::milliseconds(500));
-          continue;
-        }
-        exo_SafetyState ss{};
-        std::cout << "\nsafety: ";
-        if (client.safety_state(ss))
-          std::cout << exo::ctl::level_name(ss.level) << (ss.latched ? " (latched)" : "")
-                    << (ss.cause[0] ? std::string(": ") + ss.cause + " [" + ss.source + "]" : "") << "\n";
-        else
-          std::cout << "no supervisor seen\n";
-        const auto ev = client.events();
-        std::cout << "events (last 8 of " << ev.size() << "):\n";
+        const bool fleet = co.all_devices && is_fleet(st);
+        std::cout << "\n";
+        print_safety(client, st, fleet, std::cout);
+        // By time: a late joiner gets each supervisor's history (transient local) in no order.
+        auto ev = client.events();
+        std::stable_sort(ev.begin(), ev.end(), [](const auto& a, const auto& b) { return a.event.stamp_ns < b.event.stamp_ns; });
+        std::cout << "events (last 8 of " << ev.size() << (fleet ? ", every device" : "") << "):\n";
         for (size_t i = ev.size() > 8 ? ev.size() - 8 : 0; i < ev.size(); ++i) {
           const auto& e = ev[i].event;
           const std::time_t t = static_cast<std::time_t>(e.stamp_ns / 1'000'000'000);
-          std::cout << "  " << std::put_time(std::localtime(&t), "%H:%M:%S") << "  " << exo::ctl::level_name(e.from_level)
-                    << " -> " << exo::ctl::level_name(e.to_level) << "  " << e.cause << " [" << e.source << "] " << e.detail
-                    << "\n";
+          std::cout << "  " << std::put_time(std::localtime(&t), "%H:%M:%S") << "  "
+                    << (fleet ? (e.device[0] ? std::string(e.device) : std::string("(lone)")) + "  " : std::string())
+                    << exo::ctl::level_name(e.from_level) << " -> " << exo::ctl::level_name(e.to_level) << "  " << e.cause
+                    << " [" << e.source << "] " << e.detail << "\n";
         }
         std::cout << std::flush;
         if (once) break;

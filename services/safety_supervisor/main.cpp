@@ -192,6 +192,7 @@ int main(int argc, char** argv) {
     std::atomic<uint64_t> event_seq{0};
     auto publish_event = [&](const exo::safety::Event& e, uint64_t request_id) {
       exo_SafetyEvent ev{};
+      exo::rt::set_string(ev.device, svc.options().device);
       ev.seq = event_seq.fetch_add(1) + 1;
       ev.stamp_ns = exo::rt::realtime_ns();
       ev.from_level = static_cast<uint8_t>(e.from);
@@ -243,6 +244,7 @@ int main(int argc, char** argv) {
     const auto period = static_cast<int64_t>(1e9 / tick_hz);
     const auto state_every = static_cast<uint64_t>(std::max(1.0, tick_hz / state_hz));
     exo_SafetyState st{};
+    exo::rt::set_string(st.device, svc.options().device);
     uint64_t state_seq = 0;
     uint8_t last_published_level = 255;
     uint64_t seen_bad_joint = 0, seen_bad_command = 0, seen_bad_setpoint = 0;

@@ -1,10 +1,11 @@
 """A fleet: N simulated exoskeletons on one DDS domain (deploy/sim-knee.yaml, one `exoctl run
 --device knee-I` per device), for N = 1, 2, 4. Each device's services are in the DDS partition of
 its device id, so:
-- `exoctl status` and `exoctl monitor` without --device list every device's services, with
-  `--device ID` only that one's (and its safety state);
-- `exoctl estop --device knee-1` e-stops knee-1 alone: every other device runs to its end without
-  a stop (a host loaded by 4 stacks may make it miss deadlines: warnings, counted);
+- `exoctl status` and `exoctl monitor` without --device list every device's services and each
+  device's safety state, with `--device ID` only that one's;
+- `exoctl estop --device knee-1` e-stops knee-1 alone: every other device runs on without a stop
+  of its own (a host starved by 4 stacks makes their supervisors stop them for stalled streams:
+  judged by cause, harness.stops_not_the_hosts);
 - a lone device (no --device) and a fleet member on one domain do not see each other either.
 Prints, per N, each device's commands in time, sample->command latency and the fleet's CPU, and
 writes them to $EXO_FLEET_OUT (JSON) when set.
@@ -47,6 +48,12 @@ def run_fleet(bin_dir, manifest, domain, n):
               f"N={n}: exoctl monitor --device knee-2 shows that device's safety state")
         r = stacks[0].exoctl("estop", "--device", "knee-1", "--reason", "fleet test")
         check(r.returncode == 0 and "accepted" in r.stdout, f"N={n}: exoctl estop --device knee-1 is accepted")
+        # The fleet's view: every device's safety state (the supervisors' states are keyed by device).
+        mon = stacks[0].exoctl("monitor", "--once")
+        lines = {m.group(1): m.group(2) for m in re.finditer(r"\n  (knee-\d+) +(ok|warning|controlled-stop|e-stop)\b", mon.stdout)}
+        check(mon.returncode == 0 and "safety per device:" in mon.stdout and lines.get("knee-1") == "e-stop"
+              and set(lines) == {f"knee-{i}" for i in range(1, n + 1)},
+              f"N={n}: exoctl monitor shows each device's safety state, knee-1's e-stop among them ({lines})")
         time.sleep(RUN_ON_AFTER_ESTOP_S)
     codes = harness.finish_all(stacks)
     reports = [s.report() for s in stacks]

@@ -399,6 +399,59 @@ struct ServiceStatusCase {
   static uint64_t index_of(const C& c) { return c.cycles - kSeqBase; }
 };
 
+struct SafetyStateCase {
+  using C = exo_SafetyState;
+  using Fast = exo::SafetyState;
+  using FastType = exo::SafetyStatePubSubType;
+  static const dds_topic_descriptor_t& desc() { return exo_SafetyState_desc; }
+  static C make(int i, unsigned char fill = 0xA5) {
+    C c;
+    std::memset(&c, fill, sizeof c);
+    // Instances keyed by device: sample 0's at the bound, sample 1 a lone device's (""), sample 2
+    // a short one (a key under 16 bytes, sent unhashed).
+    set_string(c.device, i == 0 ? text(i, 'v', 31) : i == 1 ? std::string() : i == 2 ? "k" : "knee-" + std::to_string(i % 2));
+    c.seq = kSeqBase + static_cast<uint64_t>(i);
+    c.stamp_ns = 1'700'000'000'000'000'000LL + i;
+    c.level = static_cast<uint8_t>(i % 4);
+    c.latched = i % 2 != 0;
+    set_string(c.cause, i == 0 ? text(i, 'c', 95) : "stream exo/joint_state from exo-sim silent");
+    set_string(c.source, i == 0 ? text(i, 's', 31) : i == 1 ? std::string() : "exo-sim");
+    return c;
+  }
+  static Fast to_fast(const C& c) {
+    Fast f;
+    f.device(eprosima::fastrtps::fixed_string<31>(c.device));
+    f.seq(c.seq);
+    f.stamp_ns(c.stamp_ns);
+    f.level(c.level);
+    f.latched(c.latched);
+    f.cause(eprosima::fastrtps::fixed_string<95>(c.cause));
+    f.source(eprosima::fastrtps::fixed_string<31>(c.source));
+    return f;
+  }
+  static C from_fast(const Fast& f) {
+    C c{};
+    set_string(c.device, f.device().c_str());
+    c.seq = f.seq();
+    c.stamp_ns = f.stamp_ns();
+    c.level = f.level();
+    c.latched = f.latched();
+    set_string(c.cause, f.cause().c_str());
+    set_string(c.source, f.source().c_str());
+    return c;
+  }
+  static void expect_same(const C& a, const C& b) {
+    EXPECT_STREQ(a.device, b.device);
+    EXPECT_EQ(a.seq, b.seq);
+    EXPECT_EQ(a.stamp_ns, b.stamp_ns);
+    EXPECT_EQ(a.level, b.level);
+    EXPECT_EQ(a.latched, b.latched);
+    EXPECT_STREQ(a.cause, b.cause);
+    EXPECT_STREQ(a.source, b.source);
+  }
+  static uint64_t index_of(const C& c) { return c.seq - kSeqBase; }
+};
+
 struct SafetyEventCase {
   using C = exo_SafetyEvent;
   using Fast = exo::SafetyEvent;
@@ -407,6 +460,7 @@ struct SafetyEventCase {
   static C make(int i, unsigned char fill = 0xA5) {
     C c;
     std::memset(&c, fill, sizeof c);
+    set_string(c.device, i == 0 ? text(i, 'v', 31) : i == 1 ? std::string() : "knee-" + std::to_string(i));
     c.seq = kSeqBase + static_cast<uint64_t>(i);
     c.stamp_ns = 1'700'000'000'123'456'789LL + i;
     c.from_level = static_cast<uint8_t>(i % 4);
@@ -419,6 +473,7 @@ struct SafetyEventCase {
   }
   static Fast to_fast(const C& c) {
     Fast f;
+    f.device(eprosima::fastrtps::fixed_string<31>(c.device));
     f.seq(c.seq);
     f.stamp_ns(c.stamp_ns);
     f.from_level(c.from_level);
@@ -431,6 +486,7 @@ struct SafetyEventCase {
   }
   static C from_fast(const Fast& f) {
     C c{};
+    set_string(c.device, f.device().c_str());
     c.seq = f.seq();
     c.stamp_ns = f.stamp_ns();
     c.from_level = f.from_level();
@@ -442,6 +498,7 @@ struct SafetyEventCase {
     return c;
   }
   static void expect_same(const C& a, const C& b) {
+    EXPECT_STREQ(a.device, b.device);
     EXPECT_EQ(a.seq, b.seq);
     EXPECT_EQ(a.stamp_ns, b.stamp_ns);
     EXPECT_EQ(a.from_level, b.from_level);
@@ -509,7 +566,7 @@ struct OperatorCommandCase {
   static uint64_t index_of(const C& c) { return c.request_id - kSeqBase; }
 };
 
-using MessageCases = ::testing::Types<JointStateCase, HumanEstimateCase, ServiceStatusCase,
+using MessageCases = ::testing::Types<JointStateCase, HumanEstimateCase, ServiceStatusCase, SafetyStateCase,
                                       SafetyEventCase, OperatorCommandCase, EmgFrameCase>;
 
 struct CaseNames {
@@ -518,6 +575,7 @@ struct CaseNames {
     if (std::is_same_v<T, JointStateCase>) return "JointState";
     if (std::is_same_v<T, HumanEstimateCase>) return "HumanEstimate";
     if (std::is_same_v<T, ServiceStatusCase>) return "ServiceStatus";
+    if (std::is_same_v<T, SafetyStateCase>) return "SafetyState";
     if (std::is_same_v<T, SafetyEventCase>) return "SafetyEvent";
     if (std::is_same_v<T, OperatorCommandCase>) return "OperatorCommand";
     return "EmgFrame";
@@ -976,9 +1034,9 @@ TYPED_TEST(wire_format_dds, RuntimeFastDdsWriterToFastddsgenReaderDeliversEqualS
 
 
 
-// ---- ServiceStatus key hash (keyed by device and name) ----
+// ---- key hashes: ServiceStatus (keyed by device and name), SafetyState (by device) ----
 // The key hash travels with every sample (Fast DDS sends it inline) and identifies the instance.
-// The runtime's Fast DDS writers must send the one Cyclone computes for the same name. (Not
+// The runtime's Fast DDS writers must send the one Cyclone computes for the same key. (Not
 // fastddsgen's: Fast DDS 2.9's generated getKey MD5-hashes any key whose *maximum* size exceeds
 // 16 bytes, while Cyclone 0.10 sends short keys of a string<31> unhashed; the stack never puts
 // fastddsgen's keyed types on the wire.)
@@ -987,7 +1045,8 @@ using KeyHash = std::array<uint8_t, 16>;
 
 std::string hex(const KeyHash& k) { return hex(Bytes(k.begin(), k.end())); }
 
-KeyHash cyclone_keyhash(LocalCyclone& cyc, const exo_ServiceStatus& c) {
+template <class Case>
+KeyHash cyclone_keyhash(LocalCyclone& cyc, const typename Case::C& c) {
   KeyHash k{};
   ddsi_serdata* sd = cyc.write_and_take(&c);
   EXPECT_NE(sd, nullptr);
@@ -999,36 +1058,50 @@ KeyHash cyclone_keyhash(LocalCyclone& cyc, const exo_ServiceStatus& c) {
   return k;
 }
 
-// Keeps the instance handle (the key hash the writer sent) of every sample a reader takes.
+// Keeps the instance handle (the key hash the writer sent) of every sample a reader takes, by
+// the sample's index.
+template <class Case>
 class KeyHashListener : public fdds::DataReaderListener {
  public:
   void on_data_available(fdds::DataReader* reader) override {
-    exo::ServiceStatus f;
+    typename Case::Fast f;
     fdds::SampleInfo info;
     while (reader->take_next_sample(&f, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
       KeyHash k{};
       for (size_t i = 0; i < 16; ++i) k[i] = info.instance_handle.value[i];
       std::lock_guard lk(mu_);
-      got_.emplace_back(f.name().to_string(), k);
+      got_.emplace_back(Case::index_of(Case::from_fast(f)), k);
     }
   }
-  std::vector<std::pair<std::string, KeyHash>> snapshot() {
+  std::vector<std::pair<uint64_t, KeyHash>> snapshot() {
     std::lock_guard lk(mu_);
     return got_;
   }
 
  private:
   std::mutex mu_;
-  std::vector<std::pair<std::string, KeyHash>> got_;
+  std::vector<std::pair<uint64_t, KeyHash>> got_;
 };
 
-TEST(wire_format_keyhash, RuntimeFastDdsWriterSendsTheKeyHashCycloneComputes) {
-  const std::string topic = unique_topic("ServiceStatus", "keyhash");
-  KeyHashListener listener;
+template <class Case>
+class wire_format_keyhash : public ::testing::Test {};
+using KeyedCases = ::testing::Types<ServiceStatusCase, SafetyStateCase>;
+struct KeyedCaseNames {
+  template <class T>
+  static std::string GetName(int) {
+    return std::is_same_v<T, ServiceStatusCase> ? "ServiceStatus" : "SafetyState";
+  }
+};
+TYPED_TEST_SUITE(wire_format_keyhash, KeyedCases, KeyedCaseNames);
+
+TYPED_TEST(wire_format_keyhash, RuntimeFastDdsWriterSendsTheKeyHashCycloneComputes) {
+  using C = typename TypeParam::C;
+  const std::string topic = unique_topic(CaseNames::GetName<TypeParam>(0), "keyhash");
+  KeyHashListener<TypeParam> listener;
   PlainFastParticipant plain(kDomainCycloneToFast);
   ASSERT_NE(plain.get(), nullptr);
-  fdds::TypeSupport ts(new exo::ServiceStatusPubSubType());
+  fdds::TypeSupport ts(new typename TypeParam::FastType());
   ASSERT_EQ(ts.register_type(plain.get()), ReturnCode_t::RETCODE_OK);
   fdds::Topic* t = plain.get()->create_topic(topic, ts.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
   ASSERT_NE(t, nullptr);
@@ -1039,7 +1112,7 @@ TEST(wire_format_keyhash, RuntimeFastDdsWriterSendsTheKeyHashCycloneComputes) {
   ASSERT_NE(r, nullptr);
 
   auto runtime_pp = make_participant(exo::rt::Vendor::FastDds, kDomainCycloneToFast);
-  auto writer = exo::rt::make_writer<exo_ServiceStatus>(*runtime_pp, topic, reliable_qos());
+  auto writer = exo::rt::make_writer<C>(*runtime_pp, topic, reliable_qos());
   ASSERT_TRUE(wait_until(
       [&] {
         fdds::SubscriptionMatchedStatus st;
@@ -1048,30 +1121,29 @@ TEST(wire_format_keyhash, RuntimeFastDdsWriterSendsTheKeyHashCycloneComputes) {
       },
       10s));
   std::this_thread::sleep_for(300ms);
-  // Keys of device and name: all three over 16 bytes in big-endian CDR here, so MD5 for everyone.
-  std::vector<exo_ServiceStatus> sent;
+  // Three instances: a key at the bound, a lone device's (""), a short one (ServiceStatus's keys
+  // of device and name are over 16 bytes in big-endian CDR all three, so MD5 for everyone;
+  // SafetyState's "" and "k" are under 16, sent as they are).
+  std::vector<C> sent;
   for (int i : {0, 1, 2}) {
-    sent.push_back(ServiceStatusCase::make(i, 0x00));
+    sent.push_back(TypeParam::make(i, 0x00));
     EXPECT_TRUE(writer.write(sent.back()));
   }
   ASSERT_TRUE(wait_until([&] { return listener.snapshot().size() >= sent.size(); }, 5s))
       << "received " << listener.snapshot().size();
   r->set_listener(nullptr);
 
-  LocalCyclone cyc(exo_ServiceStatus_desc, "wire_test/keyhash/" + std::to_string(::getpid()));
+  LocalCyclone cyc(TypeParam::desc(), "wire_test/keyhash/" + std::to_string(::getpid()));
   ASSERT_TRUE(cyc.ok());
   const auto got = listener.snapshot();
   EXPECT_EQ(got.size(), sent.size());
-  for (const auto& [name, key] : got) {
-    SCOPED_TRACE("name " + name);
-    const exo_ServiceStatus* s = nullptr;
-    for (const auto& c : sent)
-      if (name == c.name) s = &c;
-    ASSERT_NE(s, nullptr);
-    const KeyHash expected = cyclone_keyhash(cyc, *s);
+  for (const auto& [index, key] : got) {
+    SCOPED_TRACE("sample " + std::to_string(index));
+    ASSERT_LT(index, sent.size());
+    const KeyHash expected = cyclone_keyhash<TypeParam>(cyc, sent[index]);
     EXPECT_EQ(key, expected) << "runtime fastdds " << hex(key) << "\ncyclone " << hex(expected);
   }
-  // Different names, different instances.
+  // Different keys, different instances.
   ASSERT_EQ(got.size(), 3u);
   EXPECT_NE(got[0].second, got[1].second);
   EXPECT_NE(got[1].second, got[2].second);

@@ -40,8 +40,8 @@ struct CommonOptions {
   std::string interface_name = "lo";
   std::vector<std::string> dds_peers = {"127.0.0.1"};
   bool dds_multicast = false;
-  std::string dds_discovery_server;
-  std::string device;                // the fleet member this service serves: its DDS partition  // ADDRESS:PORT of a Fast DDS discovery server (Fast DDS only)
+  std::string dds_discovery_server;  // ADDRESS:PORT of a Fast DDS discovery server (Fast DDS only)
+  std::string device;                // the fleet member this service serves: its DDS partition
   int rt_priority = 0;               // SCHED_FIFO priority for the loop thread; 0 = normal
   double heartbeat_hz = 10.0;
   // The run is in lock-step (exoctl says so when its device runs lock-step): the plant waits for
