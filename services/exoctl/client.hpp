@@ -20,8 +20,8 @@ struct ClientOptions {
   std::string qos_path;
   rt::DiscoveryConfig discovery;
   // The device (fleet member) whose services, safety and commands this client sees: its DDS
-  // partition; "" for a lone device. all_devices: every device's heartbeats (for `exoctl status`),
-  // keyed "device/name".
+  // partition; "" for a lone device. all_devices: every device's heartbeats (keyed "device/name"),
+  // safety states and events (for `exoctl status` and `monitor` without --device).
   std::string device;
   bool all_devices = false;
 };
@@ -38,7 +38,8 @@ class Client {
 
   // By service name (by "device/name" with all_devices).
   std::map<std::string, exo_ServiceStatus> statuses() const;
-  // The safety state of this client's device (with all_devices: of the one device seen, if one).
+  // The safety state of this client's device; with all_devices, the lone device's, else that of
+  // the only device seen.
   bool safety_state(exo_SafetyState& out) const;
   // Every device's safety state, by device id ("" for a lone device).
   std::map<std::string, exo_SafetyState> safety_states() const;

@@ -374,9 +374,7 @@ int main(int argc, char** argv) {
         std::cout << j.dump(2) << "\n";
       } else {
         print_status_table(st, std::cout);
-        exo_SafetyState ss{};
-        const bool fleet = co.all_devices && is_fleet(st);
-        if (fleet || client.safety_state(ss)) print_safety(client, st, fleet, std::cout);
+        print_safety(client, st, co.all_devices && is_fleet(st), std::cout);
       }
       return 0;
     }

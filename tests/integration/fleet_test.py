@@ -55,7 +55,7 @@ def run_fleet(bin_dir, manifest, domain, n):
               and set(lines) == {f"knee-{i}" for i in range(1, n + 1)},
               f"N={n}: exoctl monitor shows each device's safety state, knee-1's e-stop among them ({lines})")
         time.sleep(RUN_ON_AFTER_ESTOP_S)
-    codes = harness.finish_all(stacks)
+    codes = harness.finish_all(stacks, min_active_s=8.0)  # as long as the README's runs, at least
     reports = [s.report() for s in stacks]
     check(all(c == 0 for c in codes), f"N={n}: every device's exoctl run exits 0 ({codes})")
     return reports
@@ -88,20 +88,20 @@ def test(bin_dir, source_dir, domain):
             stopped = harness.events(reports[0], "e-stop")
             check(any("fleet test" in e["cause"] + e["detail"] for e in stopped),
                   f"N={n}: knee-1 reports the operator's e-stop ({sorted({e['detail'] for e in stopped})[:3]})")
-            # A loaded host may make another device miss deadlines (a warning): it must not stop.
+            # A loaded host may make another device miss deadlines (a warning): no stop of its own.
             # On a host starved past what it carries (4 stacks on 2 cores, or another stack's
-            # shutdown burst), its own supervisor may stop it for a silent stream: that is its
-            # safety layer at work, so stops are judged by cause (harness.stops_not_the_hosts),
-            # and nothing of knee-1's e-stop may be among them.
+            # shutdown burst), its own supervisor may stop it for a stream gone silent or missing
+            # deadlines: that is its safety layer at work, so stops are judged by cause
+            # (harness.stops_not_the_hosts), and nothing of knee-1's e-stop may be among them.
             for i, r in enumerate(reports[1:], start=2):
                 warnings = len(harness.events(r, "warning"))
                 foreign = [e for e in r["safety_events"] if "fleet test" in e["cause"] + e["detail"] or "e-stop requested" in e["cause"]]
                 check(not foreign, f"N={n}: knee-{i} saw nothing of knee-1's e-stop: {foreign}")
-                excused = len(harness.stops(r)) - len(harness.stops_not_the_hosts(r))
+                own = harness.stops_not_the_hosts(r)
+                excused = len(harness.stops(r)) - len(own)
                 if excused:
                     print(f"  N={n}: knee-{i}, starved ({harness.starved(r)}), stopped itself {excused} time(s) "
                           f"for streams the stall held up", flush=True)
-                own = harness.stops_not_the_hosts(r)
                 check(not own, f"N={n}: knee-{i} ran on without a stop of its own ({warnings} deadline warning(s)): {own[:3]}")
         results.append(summary(n, reports))
         # One device alone on an unstarved host holds the 1 kHz requirement.

@@ -40,8 +40,10 @@ def starved(report, min_cycles=0):
     return None
 
 
-# The supervisor's causes for a 1 kHz stream that a host stall held up (supervisor.cpp).
-_STALL_CAUSE = re.compile(r"^stream \S+ from \S+ (still )?(silent|missing deadlines)$")
+# The supervisor's causes for a 1 kHz stream that a host stall held up (supervisor.cpp): silence,
+# missed deadlines, and a writer's liveliness lease (100 ms) run out while its process stalled
+# (CI, 4 stacks and a build on 2 cores: 118 ms without a sample). In a test that kills no process.
+_STALL_CAUSE = re.compile(r"^stream \S+ from \S+ ((still )?(silent|missing deadlines)|lost liveliness)$")
 
 
 def stops(report):
@@ -50,10 +52,11 @@ def stops(report):
 
 
 def stops_not_the_hosts(report):
-    """The stops the stack answers for. On a run the host starved (starved()), every process
-    stalled alike, and the supervisor's stop for a stream gone silent or missing its deadlines is
-    that stall's: its safety layer at work. Every other cause (a limit, a lost service, an
-    operator's e-stop) and every stop of an unstarved run still counts."""
+    """The stops the stack answers for, in a test that kills no process. On a run the host starved
+    (starved()), every process stalled alike, and the supervisor's stop for a stream gone silent,
+    missing its deadlines or out of its liveliness lease is that stall's: its safety layer at
+    work. Every other cause (a limit, a bad sample, a lost service, an operator's e-stop) and every
+    stop of an unstarved run still counts."""
     found = stops(report)
     if starved(report):
         found = [e for e in found if not _STALL_CAUSE.match(e["cause"])]
@@ -68,8 +71,13 @@ def check(cond, what):
 
 # The duration of a run a test ends itself with Stack.finish() once its checks are done: a fixed
 # duration that a sequence of exoctl calls must fit inside is outlasted on a starved host (CI:
-# four stacks on two cores made 4 calls take over 12 s). This only bounds a test that hangs.
+# four stacks on two cores made 4 calls take over 12 s). A test that fails or raises before
+# finish() has its runs ended by main(); this is only a last bound.
 UNTIL_FINISHED = 300
+
+# Every run started, so that main() ends what a failed test left running (it would starve the
+# next test of the rt_stack resource lock).
+_started = []
 
 
 class Stack:
@@ -90,6 +98,7 @@ class Stack:
         cmd += list(extra)
         print("$ " + " ".join(cmd), flush=True)
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        _started.append(self)
         self.lines = []
         self.pids = {}
         self.active = threading.Event()
@@ -148,16 +157,32 @@ def finish_all(stacks, min_active_s=0.0, timeout=60, must_run=True):
     `min_active_s` (a check that needs so many cycles); returns exoctl's exit codes. A run that
     ended before the test was done with it is a failure (something stopped it), unless the test
     caused that (must_run=False)."""
+    ended_early = [s.tag or "the stack" for s in stacks if s.proc.poll() is not None]
     for s in stacks:
-        if must_run:
-            check(s.proc.poll() is None, f"{s.tag or 'the stack'} still runs when the test is done with it")
-    for s in stacks:
-        if s.active_at is not None:
+        if s.active_at is not None and s.proc.poll() is None:
             time.sleep(max(0.0, s.active_at + min_active_s - time.monotonic()))
     for s in stacks:
         if s.proc.poll() is None:
             s.interrupt()
-    return [s.wait(timeout) for s in stacks]
+    codes = [s.wait(timeout) for s in stacks]
+    if must_run:
+        check(not ended_early, f"every run still ran when the test was done with it (ended before: {ended_early})")
+    return codes
+
+
+def _end_leftovers():
+    """Ends the runs a failed test left running: SIGINT, then SIGKILL after 10 s."""
+    running = [s for s in _started if s.proc.poll() is None]
+    for s in running:
+        print(f"  ending the run left running{' (' + s.tag + ')' if s.tag else ''}", flush=True)
+        s.interrupt()
+    deadline = time.monotonic() + 10
+    for s in running:
+        try:
+            s.proc.wait(max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            s.proc.kill()
+            s.proc.wait(5)
 
 
 def events(report, level=None, source=None):
@@ -182,4 +207,6 @@ def main(test):
     except Skip as s:
         print(f"SKIPPED: {s}", flush=True)
         sys.exit(SKIP_RETURN_CODE)
+    finally:
+        _end_leftovers()
     print("PASSED", flush=True)

@@ -54,9 +54,7 @@ def test(bin_dir, source_dir, domain):
         time.sleep(1.0)  # for the torque to come on again
         code = exo.finish()
         r = exo.report()
-        for o in others:
-            o.proc.send_signal(2)
-            o.wait(60)
+        harness.finish_all(others)
     finally:
         lab.close()
 

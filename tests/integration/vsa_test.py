@@ -69,8 +69,8 @@ def test(bin_dir, source_dir, domain):
             timing_not_judged.append(actuator)
         else:
             check(r["commands_applied_pct"] >= 99.0, f"{actuator}: {r['commands_applied_pct']:.2f} % of commands in time")
-        # On a starved run a stop for a silent stream is the stall's (CI: a 19.8 ms stall, 21.4 ms
-        # of silence), not a fault of the stack; any other stop still fails.
+        # On a starved run a stop for a stream gone silent or missing deadlines is the stall's (CI:
+        # a 19.8 ms stall, 21.4 ms of silence), not a fault of the stack; any other stop fails.
         stops = harness.stops_not_the_hosts(r)
         check(not stops, f"{actuator}: no stop ({stops[:1]})")
         results[actuator] = {"gait_cycle_rmse_nm_per_rad": per_cycle, "tracking_rmse_nm_per_rad": s["tracking_rmse_nm_per_rad"],
