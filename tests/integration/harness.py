@@ -42,7 +42,7 @@ def starved(report, min_cycles=0):
 
 # The supervisor's causes for a 1 kHz stream that a host stall held up (supervisor.cpp): silence,
 # missed deadlines, and a writer's liveliness lease (100 ms) run out while its process stalled
-# (CI, 4 stacks and a build on 2 cores: 118 ms without a sample). In a test that kills no process.
+# (4 stacks beside a build on 2 cores: 118 ms without a sample). In a test that kills no process.
 _STALL_CAUSE = re.compile(r"^stream \S+ from \S+ ((still )?(silent|missing deadlines)|lost liveliness)$")
 
 
