@@ -38,9 +38,10 @@ namespace {
 // not load records everything: the run itself then says what is wrong with it).
 std::vector<std::string> recorded_topics(const std::vector<std::string>& streams, const ExperimentOptions& o,
                                          const Manifest& m) {
+  if (o.record_all) return {};
   std::vector<std::string> errors;
   const auto profile = rt::QosProfile::load(m.qos_profile, errors);
-  if (o.record_all || !profile) return {};
+  if (!profile) return {};
   std::vector<std::string> topics = streams;
   for (const auto& [name, tp] : profile->topics())
     if (tp.qos.period_ns == 0) topics.push_back(name);

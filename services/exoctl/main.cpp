@@ -80,6 +80,9 @@ bool is_fleet(const std::map<std::string, exo_ServiceStatus>& st) {
   return std::any_of(st.begin(), st.end(), [](const auto& kv) { return kv.second.device[0] != 0; });
 }
 
+// A device's id as the fleet views print it.
+std::string device_label(const std::string& device) { return device.empty() ? "(lone)" : device; }
+
 std::string safety_text(const exo_SafetyState& ss) {
   return std::string(exo::ctl::level_name(ss.level)) + (ss.latched ? " (latched)" : "") +
          (ss.cause[0] ? std::string(": ") + ss.cause + " [" + ss.source + "]" : "");
@@ -103,7 +106,7 @@ void print_safety(const exo::ctl::Client& client, const std::map<std::string, ex
   out << "safety per device:\n";
   for (const auto& d : devices) {
     const auto it = states.find(d);
-    out << "  " << std::left << std::setw(static_cast<int>(width)) << (d.empty() ? "(lone)" : d)
+    out << "  " << std::left << std::setw(static_cast<int>(width)) << device_label(d)
         << (it == states.end() ? "no supervisor seen" : safety_text(it->second)) << "\n";
   }
 }
@@ -421,7 +424,7 @@ int main(int argc, char** argv) {
           const auto& e = ev[i].event;
           const std::time_t t = static_cast<std::time_t>(e.stamp_ns / 1'000'000'000);
           std::cout << "  " << std::put_time(std::localtime(&t), "%H:%M:%S") << "  "
-                    << (fleet ? (e.device[0] ? std::string(e.device) : std::string("(lone)")) + "  " : std::string())
+                    << (fleet ? device_label(e.device) + "  " : std::string())
                     << exo::ctl::level_name(e.from_level) << " -> " << exo::ctl::level_name(e.to_level) << "  " << e.cause
                     << " [" << e.source << "] " << e.detail << "\n";
         }

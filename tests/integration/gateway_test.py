@@ -129,7 +129,7 @@ def clean_link(bin_dir, source_dir, domain, first_try):
     check("host closed the device: torque off" in text and es["host_closes"] == 1 and not es["motor_on_at_exit"],
           "the emulator turned the torque off when the gateway closed the device")
     check(es["commands_ok"] >= (1000 if timing_not_judged else 9500), f"the board applied {es['commands_ok']} valid commands")
-    return f"both clean-link runs were starved by the host (the second: {why}): timing not judged" if timing_not_judged else ""
+    return f"the clean link's timing: both runs were starved by the host (the second: {why})" if timing_not_judged else ""
 
 
 def test(bin_dir, source_dir, domain):
@@ -227,8 +227,7 @@ def test(bin_dir, source_dir, domain):
           f"the board turned the torque off when its host went ({es['host_closes']} close(s), "
           f"{es['watchdog_trips']} watchdog trip(s), motor on at exit: {es['motor_on_at_exit']})")
     check(es["commands_ok"] >= 1500, f"the loop ran before the kill ({es['commands_ok']} commands applied)")
-    if not_judged:
-        raise harness.Skip("every other check passed; " + not_judged)
+    harness.skip_if_not_judged([not_judged] if not_judged else [])
 
 
 if __name__ == "__main__":

@@ -69,6 +69,24 @@ def check(cond, what):
     print(f"  ok: {what}", flush=True)
 
 
+def check_unless_starved(report, cond, what, not_judged):
+    """check(cond, what) for a timing requirement a host stall can break: when it fails on a run
+    the host starved (starved()), it is not judged but printed and added to `not_judged`, for
+    skip_if_not_judged() at the test's end."""
+    why = starved(report)
+    if cond or not why:
+        check(cond, what)
+        return
+    not_judged.append(f"{what}: not so, on a run the host starved ({why})")
+    print(f"  not judged: {not_judged[-1]}", flush=True)
+
+
+def skip_if_not_judged(not_judged):
+    """Reports the test skipped (not passed) when a requirement went unjudged, saying which."""
+    if not_judged:
+        raise Skip("every other check passed; not judged: " + "; ".join(not_judged))
+
+
 # The duration of a run a test ends itself with Stack.finish() once its checks are done: a fixed
 # duration that a sequence of exoctl calls must fit inside is outlasted on a starved host (CI:
 # four stacks on two cores made 4 calls take over 12 s). A test that fails or raises before

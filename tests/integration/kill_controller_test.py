@@ -53,19 +53,15 @@ def test(bin_dir, source_dir, domain):
     since = off[0]["ms_since_last_valid_command"]
     # The command for a cycle is due 1 ms after its sensor sample; the torque must be off within
     # 10 ms after that deadline, i.e. within 11 ms of the last valid command. A loop the host
-    # stalled at that moment cannot judge it: skipped, said why, if it fails on a starved run.
-    not_judged = None
-    if since > 11.0 and harness.starved(r):
-        not_judged = f"torque off {since:.2f} ms after the last valid command, on a run the host starved ({harness.starved(r)})"
-        print(f"  not judged: {not_judged}", flush=True)
-    else:
-        check(since <= 11.0, f"torque off {since:.2f} ms after the last valid command (<= 1 + 10 ms)")
+    # stalled at that moment cannot judge it.
+    not_judged = []
+    harness.check_unless_starved(r, since <= 11.0, f"torque off {since:.2f} ms after the last valid command (<= 1 + 10 ms)",
+                                 not_judged)
     on_again = [t for t in trans if t["motor_on"] and t["time_s"] > off[0]["time_s"]]
     check(on_again, "torque on again after the reset")
     check(code == 0 or all(c in (0, -9) for s in r["services"] for c in s["exit_codes"]),
           "no service crashed")
-    if not_judged:
-        raise harness.Skip("every other check passed; " + not_judged)
+    harness.skip_if_not_judged(not_judged)
 
 
 if __name__ == "__main__":

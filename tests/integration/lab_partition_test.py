@@ -72,15 +72,10 @@ def test(bin_dir, source_dir, domain):
     check(off, "the exoskeleton's watchdog cut the torque for lack of commands, and kept it off")
     since = off[0]["ms_since_last_valid_command"]
     # The command for a cycle is due 1 ms after its sensor sample: off within 10 ms of that deadline.
-    # A loop the host stalled at that moment cannot judge it: skipped, said why, if it fails on a
-    # starved run (three stacks share the two cores).
-    not_judged = None
-    if since > 11.0 and harness.starved(r):
-        not_judged = f"torque off {since:.2f} ms after the last valid command, on a run the host starved ({harness.starved(r)})"
-        print(f"  not judged: {not_judged}", flush=True)
-    else:
-        check(since <= 11.0, f"torque off {since:.2f} ms after the last valid command (<= 1 + 10 ms), "
-              f"{off[0]['at'] - t_cut:.3f} s after the cut")
+    # A loop the host stalled at that moment cannot judge it (three stacks share the two cores).
+    not_judged = []
+    harness.check_unless_starved(r, since <= 11.0, f"torque off {since:.2f} ms after the last valid command "
+                                 f"(<= 1 + 10 ms), {off[0]['at'] - t_cut:.3f} s after the cut", not_judged)
     on_again = next_on(off[0]["at"])
     check(on_again is not None, "torque on again in the end")
     check(on_again["at"] > t_restore + 2.5 and on_again["at"] >= t_reset,
@@ -89,8 +84,7 @@ def test(bin_dir, source_dir, domain):
     estops = harness.events(r, "e-stop")
     check(estops, f"the supervisor raised an e-stop: {estops[:1]}")
     check(code == 0, f"the exoskeleton's exoctl run exits 0 (got {code})")
-    if not_judged:
-        raise harness.Skip("every other check passed; " + not_judged)
+    harness.skip_if_not_judged(not_judged)
 
 
 if __name__ == "__main__":

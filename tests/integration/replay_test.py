@@ -107,13 +107,9 @@ def test(bin_dir, source_dir, domain):
     rate = dev["cycles"] / dev["duration_s"]
     check(900 < rate < 1100, f"real time: {rate:.0f} samples/s")
     in_time = dev["commands_in_time"] / max(1, dev["cycles"])
-    # A host stall of 50 ms costs 50 commands of these 2000 (harness.starved): not judged then.
-    not_judged = None
-    if in_time < 0.95 and harness.starved(r2):
-        not_judged = f"real-time replay: {100 * in_time:.1f} % of commands in time on a starved run ({harness.starved(r2)})"
-        print(f"  not judged: {not_judged}", flush=True)
-    else:
-        check(in_time >= 0.95, f"commands in time in {100 * in_time:.1f} % of cycles")
+    # A host stall of 50 ms costs 50 commands of these 2000: not judged on a starved run.
+    not_judged = []
+    harness.check_unless_starved(r2, in_time >= 0.95, f"commands in time in {100 * in_time:.1f} % of cycles", not_judged)
 
     # 3. Refused before anything starts.
     bad = os.path.join(tmp, "notes.h5")
@@ -125,8 +121,7 @@ def test(bin_dir, source_dir, domain):
         text = out.stdout + out.stderr
         check(out.returncode == 2 and why in text and "nothing started" in text,
               f"{os.path.basename(path)}: refused before start ({why})")
-    if not_judged:
-        raise harness.Skip("every other check passed; " + not_judged)
+    harness.skip_if_not_judged(not_judged)
 
 
 if __name__ == "__main__":

@@ -269,9 +269,7 @@ void Service::heartbeat_loop() {
       std::lock_guard lk(mu_);
       if (detail_provider_) detail_ = detail_provider_();
       set_string(s.detail, detail_);
-      std::string inputs;
-      for (const auto& t : stream_inputs_) inputs += (inputs.empty() ? "" : ",") + t;
-      set_string(s.inputs, inputs);
+      set_string(s.inputs, stream_inputs_);
     }
     status_writer_.write(s);
     last_cycles = cycles;
@@ -313,8 +311,8 @@ std::vector<std::string> status_inputs(const exo_ServiceStatus& s) {
 void Service::add_stream_input(const std::string& topic) {
   std::lock_guard lk(mu_);
   // A supervisor of a fleet reads a topic once per device: named once.
-  if (std::find(stream_inputs_.begin(), stream_inputs_.end(), topic) == stream_inputs_.end())
-    stream_inputs_.push_back(topic);
+  if (("," + stream_inputs_ + ",").find("," + topic + ",") == std::string::npos)
+    stream_inputs_ += (stream_inputs_.empty() ? "" : ",") + topic;
 }
 
 std::string Service::stream_readers_missing() const {

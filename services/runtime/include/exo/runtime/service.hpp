@@ -202,7 +202,7 @@ class Service {
   std::vector<RawReader*> required_readers_;
   std::vector<RawWriter*> required_writers_;
   std::vector<RawWriter*> stream_writers_;  // the 1 kHz ones, required or not
-  std::vector<std::string> stream_inputs_;  // the 1 kHz topics read, each once (under mu_)
+  std::string stream_inputs_;  // the 1 kHz topics read, each once, as the status's `inputs` (under mu_)
   Writer<exo_ServiceStatus> status_writer_;
   Reader<exo_ServiceStatus> status_reader_;
   std::thread heartbeat_;
